@@ -1,0 +1,1 @@
+//! Validated configuration and the ROS 2 params-file loader.

@@ -1,0 +1,1 @@
+//! Pure physics: involute geometry, mesh stiffness, gear dynamics.
