@@ -1,10 +1,13 @@
 //! gearbox_sim: a spur gear pair with a tooth-root crack, simulated from first principles.
 //!
-//! Layers (each imports only from the layers above it in this list):
-//! - [`physics`]: involute geometry, mesh stiffness, the lumped-parameter dynamics (pure).
-//! - `signal`, `sensor`: fault features and the accelerometer model (pure).
-//! - [`config`]: the validated configuration and the ROS 2 params-file loader.
-//! - I/O layers (CLI, ROS node, recording, datasets) on top.
+//! Layers, each importing only from the layers listed before it:
+//! - [`physics`] holds the involute geometry, the mesh stiffness and the dynamics (pure).
+//! - `signal` and `sensor` hold the fault features and the accelerometer model (pure).
+//! - [`config`] holds the validated configuration and the ROS 2 params-file loader.
+//! - [`report`] draws plots.
+//! - [`cli`] holds the command-line tools (thin I/O over the layers above).
 
+pub mod cli;
 pub mod config;
 pub mod physics;
+pub mod report;

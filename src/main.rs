@@ -1,1 +1,59 @@
-fn main() {}
+//! The `gearbox_sim` executable: parse, run, map errors to exit codes.
+//!
+//! Exit codes: 0 success (also when stdout is closed early, e.g. piped into `head`),
+//! 1 runtime failure, 2 bad command line or configuration.
+
+use std::io::{BufWriter, Write};
+use std::process::ExitCode;
+
+use clap::Parser;
+use gearbox_sim::cli::{Cli, Command};
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let stdout = std::io::stdout();
+    let mut out = BufWriter::new(stdout.lock());
+    let result: anyhow::Result<()> = match &cli.command {
+        Command::Stiffness(args) => {
+            gearbox_sim::cli::stiffness::run(args, &mut out).map_err(Into::into)
+        }
+        Command::Params => gearbox_sim::cli::print_params(&mut out).map_err(Into::into),
+    };
+    let result = result.and_then(|()| out.flush().map_err(Into::into));
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) if is_broken_pipe(&e) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("gearbox_sim: error: {e:#}");
+            ExitCode::from(exit_code(&e))
+        }
+    }
+}
+
+fn is_broken_pipe(e: &anyhow::Error) -> bool {
+    use gearbox_sim::cli::stiffness::StiffnessCommandError as S;
+    e.chain().any(|cause| {
+        let io = cause
+            .downcast_ref::<std::io::Error>()
+            .or(match cause.downcast_ref::<S>() {
+                Some(S::Io(io)) => Some(io),
+                _ => None,
+            });
+        io.is_some_and(|io| io.kind() == std::io::ErrorKind::BrokenPipe)
+    })
+}
+
+/// Configuration and input errors are the user's to fix (2); anything else is 1.
+fn exit_code(e: &anyhow::Error) -> u8 {
+    use gearbox_sim::cli::stiffness::StiffnessCommandError as S;
+    let usage = e.chain().any(|cause| {
+        cause
+            .downcast_ref::<gearbox_sim::config::ConfigError>()
+            .is_some()
+            || matches!(
+                cause.downcast_ref::<S>(),
+                Some(S::Config(_) | S::Physics(_) | S::Step(..) | S::Plot(_))
+            )
+    });
+    if usage { 2 } else { 1 }
+}

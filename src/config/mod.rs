@@ -1,1 +1,803 @@
-//! Validated configuration and the ROS 2 params-file loader.
+//! The validated configuration of a simulated gearbox, and how it is loaded.
+//!
+//! Every field is a ROS 2 parameter (see [`PARAMETERS`]): names carry their unit, values are SI
+//! (REP-103) except angles a person types, which are in degrees (`_deg`) — the one exception,
+//! decided once. Speeds are in rpm (`_rpm`) for the same reason. The same params file feeds the
+//! command line tools and the node: [`GearboxConfig::load`] reads the sections of a ROS 2 params
+//! file that apply to a node name, applies them over the defaults, and validates once.
+
+pub mod params_file;
+pub mod value;
+
+use std::path::{Path, PathBuf};
+
+pub use params_file::{ParamAssignment, ParamsFileError, read_params_file};
+pub use value::{ParamKind, ParamValue};
+
+use crate::physics::{
+    DriverTorqueMode, DynamicsParams, FrictionModel, GearPairParams, GearSide, MaterialParams,
+    PairGeometry, PhysicsError, RootModel, ToothCrack,
+};
+
+/// The fully qualified node name the command-line tools read params files for.
+pub const DEFAULT_NODE_NAME: &str = "/gearbox_sim";
+
+/// The crack(s) of the gearbox.
+#[derive(Debug, Clone, PartialEq)]
+pub struct CrackConfig {
+    /// Depth q0 of the crack at its deepest point across the face, in metres (default: 0).
+    pub depth_m: f64,
+    /// Crack inclination to the tooth centre line in degrees (default: 60, the seed's value).
+    pub angle_deg: f64,
+    /// Gear carrying the crack (default: driven).
+    pub gear: GearSide,
+    /// Cracked tooth index on that gear (default: 0).
+    pub tooth: u32,
+    /// Relative crack depth of each face-width strip, each in 0..=1, multiplied by `depth_m`
+    /// (default: [1.0], a crack of uniform depth through the face width).
+    pub width_profile: Vec<f64>,
+    /// Tooth index of an optional second crack, -1 for none (default: -1).
+    pub second_tooth: i64,
+    /// Gear of the second crack (default: driven).
+    pub second_gear: GearSide,
+    /// Uniform depth of the second crack in metres (default: 0).
+    pub second_depth_m: f64,
+    /// Inclination of the second crack in degrees (default: 60).
+    pub second_angle_deg: f64,
+}
+
+impl Default for CrackConfig {
+    fn default() -> Self {
+        Self {
+            depth_m: 0.0,
+            angle_deg: 60.0,
+            gear: GearSide::Driven,
+            tooth: 0,
+            width_profile: vec![1.0],
+            second_tooth: -1,
+            second_gear: GearSide::Driven,
+            second_depth_m: 0.0,
+            second_angle_deg: 60.0,
+        }
+    }
+}
+
+impl CrackConfig {
+    /// The cracks as the physics sees them; the primary crack is always first (also at depth 0,
+    /// so that its tooth stays the reference of revolution tables).
+    pub fn to_cracks(&self) -> Vec<ToothCrack> {
+        let mut cracks = vec![ToothCrack {
+            gear: self.gear,
+            tooth: self.tooth,
+            angle_deg: self.angle_deg,
+            depth_profile_m: self
+                .width_profile
+                .iter()
+                .map(|r| r * self.depth_m)
+                .collect(),
+        }];
+        if self.second_tooth >= 0 {
+            cracks.push(ToothCrack::uniform(
+                self.second_gear,
+                self.second_tooth as u32,
+                self.second_depth_m,
+                self.second_angle_deg,
+            ));
+        }
+        cracks
+    }
+}
+
+/// The operating point.
+#[derive(Debug, Clone, PartialEq)]
+pub struct OperatingPoint {
+    /// Load torque on the driven gear in N m (default: 60, seed Sec. 3.2).
+    pub load_torque_nm: f64,
+    /// Driver speed in rpm (default: 2000, seed Table 2; the driven gear then turns at 2400).
+    pub driver_speed_rpm: f64,
+}
+
+impl Default for OperatingPoint {
+    fn default() -> Self {
+        Self {
+            load_torque_nm: 60.0,
+            driver_speed_rpm: 2000.0,
+        }
+    }
+}
+
+impl OperatingPoint {
+    /// Driver speed in rad/s.
+    pub fn driver_speed_rad_s(&self) -> f64 {
+        self.driver_speed_rpm * std::f64::consts::TAU / 60.0
+    }
+
+    /// Mesh frequency z1 n1 / 60 in Hz.
+    pub fn mesh_frequency_hz(&self, gears: &GearPairParams) -> f64 {
+        f64::from(gears.driver_teeth) * self.driver_speed_rpm / 60.0
+    }
+}
+
+/// ROS-node settings that the offline tools ignore.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct NodeSettings {
+    /// Take time from `/clock` (default: false). Declared as every ROS 2 node does.
+    pub use_sim_time: bool,
+}
+
+/// The whole validated configuration.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct GearboxConfig {
+    /// Gear pair geometry (`gear.*`).
+    pub gears: GearPairParams,
+    /// Material (`material.*`).
+    pub material: MaterialParams,
+    /// Crack(s) (`crack_depth_m`, `crack_angle_deg`, `crack.*`).
+    pub crack: CrackConfig,
+    /// Operating point (`load_torque_nm`, `driver_speed_rpm`).
+    pub operating: OperatingPoint,
+    /// Dynamic model (`dynamics.*`).
+    pub dynamics: DynamicsParams,
+    /// Node settings (`use_sim_time`).
+    pub node: NodeSettings,
+}
+
+/// Where a rejected value came from.
+#[derive(Debug, Clone, PartialEq)]
+pub enum ValueSource {
+    /// A params file and the section of it.
+    File {
+        /// The file.
+        path: PathBuf,
+        /// The node key of the section.
+        section: String,
+    },
+    /// A command-line flag or `-p` argument.
+    CommandLine,
+    /// A ROS parameter set or a topic at run time.
+    Runtime,
+    /// The built-in defaults or several sources together.
+    Configuration,
+}
+
+impl std::fmt::Display for ValueSource {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            ValueSource::File { path, section } => {
+                write!(f, "{} (section `{section}`)", path.display())
+            }
+            ValueSource::CommandLine => f.write_str("the command line"),
+            ValueSource::Runtime => f.write_str("a run-time update"),
+            ValueSource::Configuration => f.write_str("the configuration"),
+        }
+    }
+}
+
+/// A configuration error, naming the parameter and where it came from.
+#[derive(Debug, thiserror::Error)]
+pub enum ConfigError {
+    /// The params file could not be read or has the wrong form.
+    #[error(transparent)]
+    File(#[from] ParamsFileError),
+    /// No such parameter.
+    #[error("unknown parameter `{name}` in {origin}{hint}")]
+    Unknown {
+        /// The name.
+        name: String,
+        /// Where it came from.
+        origin: ValueSource,
+        /// A suggestion.
+        hint: String,
+    },
+    /// The value has the wrong type.
+    #[error("parameter `{name}` in {origin} must be of type {expected}, got {got}")]
+    WrongType {
+        /// The name.
+        name: String,
+        /// Where it came from.
+        origin: ValueSource,
+        /// The declared type.
+        expected: ParamKind,
+        /// The value given.
+        got: ParamValue,
+    },
+    /// The value is not acceptable.
+    #[error("parameter `{name}` in {origin}: {reason}")]
+    Invalid {
+        /// The name.
+        name: String,
+        /// Where it came from.
+        origin: ValueSource,
+        /// Why.
+        reason: String,
+    },
+    /// The parameter cannot change while the simulation runs.
+    #[error("parameter `{name}` cannot be changed at run time ({reason})")]
+    ReadOnly {
+        /// The name.
+        name: String,
+        /// Why.
+        reason: &'static str,
+    },
+}
+
+/// When a parameter may change.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Mutability {
+    /// Operating-point values: may change while the simulation runs.
+    Runtime,
+    /// Geometry and model values: fixed after start-up.
+    StartupOnly,
+}
+
+/// A declared parameter: name, type, documentation, and access to its config field.
+pub struct ParamSpec {
+    /// Dotted name.
+    pub name: &'static str,
+    /// Declared type.
+    pub kind: ParamKind,
+    /// One-line description with unit and default (shown by `ros2 param describe`).
+    pub description: &'static str,
+    /// Whether it may change at run time.
+    pub mutability: Mutability,
+    get: fn(&GearboxConfig) -> ParamValue,
+    set: fn(&mut GearboxConfig, &ParamValue) -> Result<(), String>,
+}
+
+impl std::fmt::Debug for ParamSpec {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("ParamSpec")
+            .field("name", &self.name)
+            .field("kind", &self.kind)
+            .finish()
+    }
+}
+
+impl ParamSpec {
+    /// The parameter's current value in `config`.
+    pub fn get(&self, config: &GearboxConfig) -> ParamValue {
+        (self.get)(config)
+    }
+}
+
+fn type_error(expected: ParamKind) -> String {
+    format!("__type__{expected}")
+}
+
+fn parse_enum<T>(
+    value: &ParamValue,
+    parse: fn(&str) -> Option<T>,
+    names: &str,
+) -> Result<T, String> {
+    let text = value
+        .as_str()
+        .ok_or_else(|| type_error(ParamKind::String))?;
+    parse(text).ok_or_else(|| format!("`{text}` is not one of: {names}"))
+}
+
+macro_rules! double_param {
+    ($name:literal, $($field:ident).+, $mutability:ident, $doc:literal) => {
+        ParamSpec {
+            name: $name,
+            kind: ParamKind::Double,
+            description: $doc,
+            mutability: Mutability::$mutability,
+            get: |c| ParamValue::Double(c.$($field).+),
+            set: |c, v| {
+                let x = v.as_f64().ok_or_else(|| type_error(ParamKind::Double))?;
+                if !x.is_finite() {
+                    return Err(format!("{x} is not a finite number"));
+                }
+                c.$($field).+ = x;
+                Ok(())
+            },
+        }
+    };
+}
+
+macro_rules! count_param {
+    ($name:literal, $($field:ident).+, $mutability:ident, $doc:literal) => {
+        ParamSpec {
+            name: $name,
+            kind: ParamKind::Integer,
+            description: $doc,
+            mutability: Mutability::$mutability,
+            get: |c| ParamValue::Integer(i64::from(c.$($field).+)),
+            set: |c, v| {
+                let x = v.as_i64().ok_or_else(|| type_error(ParamKind::Integer))?;
+                c.$($field).+ = u32::try_from(x).map_err(|_| format!("{x} is not a count (0..2^32)"))?;
+                Ok(())
+            },
+        }
+    };
+}
+
+macro_rules! enum_param {
+    ($name:literal, $($field:ident).+, $ty:ty, $names:literal, $mutability:ident, $doc:literal) => {
+        ParamSpec {
+            name: $name,
+            kind: ParamKind::String,
+            description: $doc,
+            mutability: Mutability::$mutability,
+            get: |c| ParamValue::String(c.$($field).+.as_str().to_owned()),
+            set: |c, v| {
+                c.$($field).+ = parse_enum(v, <$ty>::parse, $names)?;
+                Ok(())
+            },
+        }
+    };
+}
+
+/// Every parameter of the gearbox, in `ros2 param list` order.
+pub static PARAMETERS: &[ParamSpec] = &[
+    double_param!(
+        "crack_depth_m",
+        crack.depth_m,
+        Runtime,
+        "Crack depth q0 at its deepest point, m (default: 0.0; must stay below the severed-tooth limit, 2.94e-3 at 60 deg for the seed gears)"
+    ),
+    double_param!(
+        "crack_angle_deg",
+        crack.angle_deg,
+        Runtime,
+        "Crack inclination to the tooth centre line, deg, in (0, 90) (default: 60.0)"
+    ),
+    double_param!(
+        "load_torque_nm",
+        operating.load_torque_nm,
+        Runtime,
+        "Load torque on the driven gear, N m, 0..10000 (default: 60.0)"
+    ),
+    double_param!(
+        "driver_speed_rpm",
+        operating.driver_speed_rpm,
+        Runtime,
+        "Driver (gear 1) speed, rpm, 1..30000 (default: 2000.0)"
+    ),
+    enum_param!(
+        "crack.gear",
+        crack.gear,
+        GearSide,
+        "driver, driven",
+        StartupOnly,
+        "Gear carrying the crack: driver or driven (default: driven)"
+    ),
+    count_param!(
+        "crack.tooth",
+        crack.tooth,
+        StartupOnly,
+        "Index of the cracked tooth on that gear (default: 0)"
+    ),
+    ParamSpec {
+        name: "crack.width_profile",
+        kind: ParamKind::DoubleArray,
+        description: "Relative crack depth (0..1) of each of N equal face-width strips, times crack_depth_m; 1..64 strips (default: [1.0], uniform)",
+        mutability: Mutability::Runtime,
+        get: |c| ParamValue::DoubleArray(c.crack.width_profile.clone()),
+        set: |c, v| {
+            c.crack.width_profile = v
+                .as_f64_array()
+                .ok_or_else(|| type_error(ParamKind::DoubleArray))?;
+            Ok(())
+        },
+    },
+    ParamSpec {
+        name: "crack.second_tooth",
+        kind: ParamKind::Integer,
+        description: "Tooth index of an optional second crack, -1 for none (default: -1)",
+        mutability: Mutability::StartupOnly,
+        get: |c| ParamValue::Integer(c.crack.second_tooth),
+        set: |c, v| {
+            c.crack.second_tooth = v.as_i64().ok_or_else(|| type_error(ParamKind::Integer))?;
+            Ok(())
+        },
+    },
+    enum_param!(
+        "crack.second_gear",
+        crack.second_gear,
+        GearSide,
+        "driver, driven",
+        StartupOnly,
+        "Gear of the second crack (default: driven)"
+    ),
+    double_param!(
+        "crack.second_depth_m",
+        crack.second_depth_m,
+        Runtime,
+        "Depth of the second crack, m (default: 0.0)"
+    ),
+    double_param!(
+        "crack.second_angle_deg",
+        crack.second_angle_deg,
+        Runtime,
+        "Inclination of the second crack, deg (default: 60.0)"
+    ),
+    count_param!(
+        "gear.driver_teeth",
+        gears.driver_teeth,
+        StartupOnly,
+        "Teeth of the driver, gear 1 (default: 30)"
+    ),
+    count_param!(
+        "gear.driven_teeth",
+        gears.driven_teeth,
+        StartupOnly,
+        "Teeth of the driven gear, gear 2 (default: 25)"
+    ),
+    double_param!(
+        "gear.module_m",
+        gears.module_m,
+        StartupOnly,
+        "Module, m (default: 0.002)"
+    ),
+    double_param!(
+        "gear.face_width_m",
+        gears.face_width_m,
+        StartupOnly,
+        "Face width, m (default: 0.02)"
+    ),
+    double_param!(
+        "gear.pressure_angle_deg",
+        gears.pressure_angle_deg,
+        StartupOnly,
+        "Pressure angle, deg (default: 20.0)"
+    ),
+    double_param!(
+        "gear.addendum_coefficient",
+        gears.addendum_coefficient,
+        StartupOnly,
+        "Addendum coefficient h_a (default: 1.0)"
+    ),
+    double_param!(
+        "gear.clearance_coefficient",
+        gears.clearance_coefficient,
+        StartupOnly,
+        "Tip clearance coefficient c (default: 0.25)"
+    ),
+    double_param!(
+        "gear.fillet_radius_coefficient",
+        gears.fillet_radius_coefficient,
+        StartupOnly,
+        "Rack fillet radius coefficient rho_f, ISO 53 A (default: 0.38)"
+    ),
+    double_param!(
+        "gear.driver_bore_radius_m",
+        gears.driver_bore_radius_m,
+        StartupOnly,
+        "Driver bore radius for the fillet foundation, m (default: 0.01)"
+    ),
+    double_param!(
+        "gear.driven_bore_radius_m",
+        gears.driven_bore_radius_m,
+        StartupOnly,
+        "Driven gear bore radius for the fillet foundation, m (default: 0.01)"
+    ),
+    enum_param!(
+        "gear.root_model",
+        gears.root_model,
+        RootModel,
+        "fillet_foundation, clamped_at_base",
+        StartupOnly,
+        "Tooth root model: fillet_foundation (Sainsot 2004) or clamped_at_base (Tian 2004) (default: fillet_foundation)"
+    ),
+    double_param!(
+        "material.youngs_modulus_pa",
+        material.youngs_modulus_pa,
+        StartupOnly,
+        "Young's modulus, Pa (default: 2e11)"
+    ),
+    double_param!(
+        "material.poisson_ratio",
+        material.poisson_ratio,
+        StartupOnly,
+        "Poisson's ratio (default: 0.3)"
+    ),
+    double_param!(
+        "dynamics.driver_mass_kg",
+        dynamics.driver_mass_kg,
+        StartupOnly,
+        "Driver mass, kg (default: 0.4439)"
+    ),
+    double_param!(
+        "dynamics.driven_mass_kg",
+        dynamics.driven_mass_kg,
+        StartupOnly,
+        "Driven gear mass, kg (default: 0.3083)"
+    ),
+    double_param!(
+        "dynamics.driver_inertia_kg_m2",
+        dynamics.driver_inertia_kg_m2,
+        StartupOnly,
+        "Driver polar moment of inertia, kg m^2 (default: 2e-3 as printed in the seed)"
+    ),
+    double_param!(
+        "dynamics.driven_inertia_kg_m2",
+        dynamics.driven_inertia_kg_m2,
+        StartupOnly,
+        "Driven polar moment of inertia, kg m^2 (default: 9.6e-5)"
+    ),
+    double_param!(
+        "dynamics.bearing_stiffness_n_per_m",
+        dynamics.bearing_stiffness_n_per_m,
+        StartupOnly,
+        "Radial bearing stiffness, N/m (default: 6.56e8)"
+    ),
+    double_param!(
+        "dynamics.bearing_damping_n_s_per_m",
+        dynamics.bearing_damping_n_s_per_m,
+        StartupOnly,
+        "Bearing damping, N s/m (default: 1800.0)"
+    ),
+    double_param!(
+        "dynamics.friction_coefficient",
+        dynamics.friction_coefficient,
+        StartupOnly,
+        "Coefficient of friction (default: 0.06)"
+    ),
+    enum_param!(
+        "dynamics.friction_model",
+        dynamics.friction_model,
+        FrictionModel,
+        "per_pair, lumped, none",
+        StartupOnly,
+        "Friction model: per_pair, lumped or none (default: per_pair)"
+    ),
+    double_param!(
+        "dynamics.mesh_damping_ratio",
+        dynamics.mesh_damping_ratio,
+        StartupOnly,
+        "Mesh damping ratio xi (default: 0.03)"
+    ),
+    enum_param!(
+        "dynamics.driver_torque_mode",
+        dynamics.driver_torque_mode,
+        DriverTorqueMode,
+        "balanced, ideal",
+        StartupOnly,
+        "Driver torque: balanced (mean torques balance with friction) or ideal (default: balanced)"
+    ),
+    ParamSpec {
+        name: "use_sim_time",
+        kind: ParamKind::Bool,
+        description: "Take time from /clock (default: false)",
+        mutability: Mutability::StartupOnly,
+        get: |c| ParamValue::Bool(c.node.use_sim_time),
+        set: |c, v| {
+            c.node.use_sim_time = v.as_bool().ok_or_else(|| type_error(ParamKind::Bool))?;
+            Ok(())
+        },
+    },
+];
+
+/// Looks a parameter up by name.
+pub fn param_spec(name: &str) -> Option<&'static ParamSpec> {
+    PARAMETERS.iter().find(|p| p.name == name)
+}
+
+impl GearboxConfig {
+    /// Reads `params_file` (if any) for node `fully_qualified_name` over the defaults, then
+    /// validates.
+    pub fn load(
+        params_file: Option<&Path>,
+        fully_qualified_name: &str,
+    ) -> Result<Self, ConfigError> {
+        let mut config = Self::default();
+        if let Some(path) = params_file {
+            for assignment in read_params_file(path, fully_qualified_name)? {
+                let source = ValueSource::File {
+                    path: path.to_owned(),
+                    section: assignment.section.clone(),
+                };
+                config.apply(&assignment.name, &assignment.value, &source)?;
+            }
+            config.validate_from(&ValueSource::File {
+                path: path.to_owned(),
+                section: "(all sections)".into(),
+            })?;
+        } else {
+            config.validate()?;
+        }
+        Ok(config)
+    }
+
+    /// Sets one parameter (type-checked; cross-field checks happen in [`Self::validate`]).
+    pub fn apply(
+        &mut self,
+        name: &str,
+        value: &ParamValue,
+        source: &ValueSource,
+    ) -> Result<(), ConfigError> {
+        let spec = param_spec(name).ok_or_else(|| ConfigError::Unknown {
+            name: name.to_owned(),
+            origin: source.clone(),
+            hint: suggestion(name),
+        })?;
+        (spec.set)(self, value).map_err(|reason| match reason.strip_prefix("__type__") {
+            Some(_) => ConfigError::WrongType {
+                name: name.to_owned(),
+                origin: source.clone(),
+                expected: spec.kind,
+                got: value.clone(),
+            },
+            None => ConfigError::Invalid {
+                name: name.to_owned(),
+                origin: source.clone(),
+                reason,
+            },
+        })
+    }
+
+    /// Applies a run-time change: rejects start-up-only parameters, and validates the result
+    /// before it replaces `self` (on error nothing changes).
+    pub fn apply_runtime(&mut self, name: &str, value: &ParamValue) -> Result<(), ConfigError> {
+        if let Some(spec) = param_spec(name)
+            && spec.mutability == Mutability::StartupOnly
+        {
+            return Err(ConfigError::ReadOnly {
+                name: name.to_owned(),
+                reason: "geometry and model parameters are fixed after start-up; restart the node with a new params file",
+            });
+        }
+        let mut next = self.clone();
+        next.apply(name, value, &ValueSource::Runtime)?;
+        next.validate_from(&ValueSource::Runtime)?;
+        *self = next;
+        Ok(())
+    }
+
+    /// The one validation step: ranges, geometry, crack limits.
+    pub fn validate(&self) -> Result<(), ConfigError> {
+        self.validate_from(&ValueSource::Configuration)
+    }
+
+    /// [`Self::validate`], naming `source` as the origin of a rejected value.
+    pub fn validate_from(&self, source: &ValueSource) -> Result<(), ConfigError> {
+        let invalid = |name: &str, reason: String| ConfigError::Invalid {
+            name: name.to_owned(),
+            origin: source.clone(),
+            reason,
+        };
+        let physics = |prefix: &str, e: PhysicsError| match e {
+            PhysicsError::OutOfRange {
+                field,
+                value,
+                expected,
+            } => invalid(
+                &format!("{prefix}{field}"),
+                format!("{value} is out of range (expected {expected})"),
+            ),
+            other => invalid(prefix.trim_end_matches('.'), other.to_string()),
+        };
+        self.gears.validate().map_err(|e| physics("gear.", e))?;
+        self.material
+            .validate()
+            .map_err(|e| physics("material.", e))?;
+        self.dynamics
+            .validate()
+            .map_err(|e| physics("dynamics.", e))?;
+        let geometry = PairGeometry::new(&self.gears).map_err(|e| physics("gear.", e))?;
+        let op = &self.operating;
+        if !(0.0..=10_000.0).contains(&op.load_torque_nm) {
+            return Err(invalid(
+                "load_torque_nm",
+                format!("{} N m is outside 0..10000 N m", op.load_torque_nm),
+            ));
+        }
+        if !(1.0..=30_000.0).contains(&op.driver_speed_rpm) {
+            return Err(invalid(
+                "driver_speed_rpm",
+                format!("{} rpm is outside 1..30000 rpm", op.driver_speed_rpm),
+            ));
+        }
+        let crack = &self.crack;
+        if crack.width_profile.is_empty() || crack.width_profile.len() > 64 {
+            return Err(invalid(
+                "crack.width_profile",
+                format!("{} strips; give 1 to 64", crack.width_profile.len()),
+            ));
+        }
+        if let Some(bad) = crack
+            .width_profile
+            .iter()
+            .find(|r| !(r.is_finite() && (0.0..=1.0).contains(*r)))
+        {
+            return Err(invalid(
+                "crack.width_profile",
+                format!("relative depth {bad} is outside 0..1"),
+            ));
+        }
+        let checks = [
+            (
+                "crack_depth_m",
+                "crack_angle_deg",
+                "crack.tooth",
+                crack.gear,
+                i64::from(crack.tooth),
+                crack.depth_m,
+                crack.angle_deg,
+            ),
+            (
+                "crack.second_depth_m",
+                "crack.second_angle_deg",
+                "crack.second_tooth",
+                crack.second_gear,
+                crack.second_tooth,
+                crack.second_depth_m,
+                crack.second_angle_deg,
+            ),
+        ];
+        for (index, (depth_key, angle_key, tooth_key, gear, tooth, depth, angle)) in
+            checks.into_iter().enumerate()
+        {
+            if index == 1 && tooth < 0 {
+                if tooth != -1 {
+                    return Err(invalid(
+                        tooth_key,
+                        format!("{tooth}: use -1 for no second crack"),
+                    ));
+                }
+                continue;
+            }
+            let teeth = geometry.gear(gear).teeth;
+            if tooth >= i64::from(teeth) {
+                return Err(invalid(
+                    tooth_key,
+                    format!(
+                        "tooth {tooth} does not exist on the {} gear (0..{})",
+                        gear.as_str(),
+                        teeth - 1
+                    ),
+                ));
+            }
+            if !(angle.is_finite() && angle > 0.0 && angle < 90.0) {
+                return Err(invalid(
+                    angle_key,
+                    format!("{angle} deg is outside (0, 90) deg"),
+                ));
+            }
+            let g = geometry.gear(gear);
+            let limit =
+                (g.root_half_thickness_m() + g.tip_half_thickness_m()) / angle.to_radians().sin();
+            if !(depth.is_finite() && depth >= 0.0) {
+                return Err(invalid(
+                    depth_key,
+                    format!("{depth} m is not a non-negative length"),
+                ));
+            }
+            if depth >= limit {
+                return Err(invalid(
+                    depth_key,
+                    format!(
+                        "{depth} m severs the tooth: at {angle} deg the model needs a depth below {limit:.6} m"
+                    ),
+                ));
+            }
+        }
+        if crack.second_tooth >= 0
+            && crack.second_gear == crack.gear
+            && crack.second_tooth == i64::from(crack.tooth)
+        {
+            return Err(invalid(
+                "crack.second_tooth",
+                "the second crack is on the same tooth as the first".into(),
+            ));
+        }
+        Ok(())
+    }
+
+    /// Every parameter with its current value, in declaration order.
+    pub fn parameters(&self) -> Vec<(&'static ParamSpec, ParamValue)> {
+        PARAMETERS.iter().map(|p| (p, p.get(self))).collect()
+    }
+}
+
+fn suggestion(name: &str) -> String {
+    let best = PARAMETERS
+        .iter()
+        .map(|p| (strsim::levenshtein(name, p.name), p.name))
+        .min();
+    match best {
+        Some((distance, candidate)) if distance <= 4 => format!(" (did you mean `{candidate}`?)"),
+        _ => " (`gearbox_sim params` lists them all)".into(),
+    }
+}

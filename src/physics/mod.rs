@@ -1,1 +1,51 @@
-//! Pure physics: involute geometry, mesh stiffness, gear dynamics.
+//! The pure physics core: involute geometry, tooth compliances, the time-varying mesh
+//! stiffness of a cracked spur gear pair, and the lumped-parameter dynamics.
+//!
+//! Nothing here reads files, clocks or the network: every function takes its parameters.
+//! Formulas and model choices: `physics.md` (the seed paper's corrected formula set).
+
+pub mod compliance;
+pub mod dynamics_params;
+pub mod involute;
+pub mod mesh_stiffness;
+pub mod params;
+pub mod stiffness_table;
+
+pub use compliance::Quadrature;
+pub use dynamics_params::{DriverTorqueMode, DynamicsParams, FrictionModel};
+pub use involute::{GearGeometry, PairGeometry};
+pub use mesh_stiffness::{MeshContact, MeshStiffness, PairStiffness, ToothStiffness};
+pub use params::{GearPairParams, GearSide, MaterialParams, RootModel, ToothCrack};
+
+/// Errors of the physics layer.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum PhysicsError {
+    /// A parameter is outside its valid range.
+    #[error("{field} = {value} is out of range (expected {expected})")]
+    OutOfRange {
+        /// The parameter's name.
+        field: &'static str,
+        /// The rejected value.
+        value: f64,
+        /// What is accepted.
+        expected: &'static str,
+    },
+    /// The parameters do not describe a working gear pair.
+    #[error("invalid gear geometry: {0}")]
+    Geometry(String),
+    /// A crack specification is invalid.
+    #[error("invalid crack: {0}")]
+    InvalidCrack(String),
+    /// The crack would sever the tooth (the remaining ligament under the tip load vanishes).
+    #[error(
+        "crack depth {depth_m} m at {angle_deg} deg severs the tooth: the model needs depth < {limit_m:.6} m (remaining ligament under the tip load must stay positive)"
+    )]
+    CrackTooDeep {
+        /// The rejected depth.
+        depth_m: f64,
+        /// The limit at this angle (exclusive).
+        limit_m: f64,
+        /// The crack angle.
+        angle_deg: f64,
+    },
+}

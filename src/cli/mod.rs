@@ -1,0 +1,94 @@
+//! The command-line tools. Each subcommand turns its raw flags into a validated configuration
+//! before any work starts, writes results to stdout (or a file) and diagnostics to stderr.
+
+pub mod stiffness;
+
+use std::path::PathBuf;
+
+use clap::{Args, Parser, Subcommand};
+
+use crate::config::{ConfigError, DEFAULT_NODE_NAME, GearboxConfig, ParamValue, ValueSource};
+
+/// gearbox_sim: a spur gear pair with a tooth-root crack, simulated from first principles.
+#[derive(Debug, Parser)]
+#[command(name = "gearbox_sim", version, about, long_about = None)]
+pub struct Cli {
+    /// What to do.
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+/// The subcommands.
+#[derive(Debug, Subcommand)]
+pub enum Command {
+    /// Print the time-varying mesh stiffness over one revolution of the cracked gear.
+    Stiffness(stiffness::StiffnessArgs),
+    /// List every parameter with its type, default and description.
+    Params,
+}
+
+/// Flags shared by the commands that build a gearbox configuration.
+#[derive(Debug, Args, Clone)]
+pub struct ConfigArgs {
+    /// ROS 2 params file (the node's format); the built-in defaults apply without one.
+    #[arg(long, value_name = "FILE")]
+    pub params_file: Option<PathBuf>,
+    /// Fully qualified node name whose sections of the params file apply.
+    #[arg(long, value_name = "NAME", default_value = DEFAULT_NODE_NAME)]
+    pub node_name: String,
+    /// Crack depth in metres (overrides the file).
+    #[arg(long, value_name = "Q", allow_negative_numbers = true)]
+    pub crack_depth_m: Option<f64>,
+    /// Crack inclination in degrees (overrides the file).
+    #[arg(long, value_name = "A", allow_negative_numbers = true)]
+    pub crack_angle_deg: Option<f64>,
+}
+
+impl ConfigArgs {
+    /// Loads the file, applies the flag overrides, validates once.
+    pub fn load(&self) -> Result<GearboxConfig, ConfigError> {
+        let mut config = GearboxConfig::load(self.params_file.as_deref(), &self.node_name)?;
+        self.apply_overrides(&mut config, &[])?;
+        Ok(config)
+    }
+
+    /// Applies this struct's overrides plus `extra` (name, value) pairs from other flags.
+    pub fn apply_overrides(
+        &self,
+        config: &mut GearboxConfig,
+        extra: &[(&str, Option<f64>)],
+    ) -> Result<(), ConfigError> {
+        let flags = [
+            ("crack_depth_m", self.crack_depth_m),
+            ("crack_angle_deg", self.crack_angle_deg),
+        ];
+        for (name, value) in flags.iter().chain(extra) {
+            if let Some(v) = value {
+                config.apply(name, &ParamValue::Double(*v), &ValueSource::CommandLine)?;
+            }
+        }
+        config.validate_from(&ValueSource::CommandLine)
+    }
+}
+
+/// `gearbox_sim params`: the parameter table (Markdown, so it pastes into docs).
+pub fn print_params(out: &mut dyn std::io::Write) -> std::io::Result<()> {
+    let defaults = GearboxConfig::default();
+    writeln!(
+        out,
+        "| parameter | type | default | run time | description |"
+    )?;
+    writeln!(out, "|---|---|---|---|---|")?;
+    for (spec, value) in defaults.parameters() {
+        let runtime = match spec.mutability {
+            crate::config::Mutability::Runtime => "settable",
+            crate::config::Mutability::StartupOnly => "start-up only",
+        };
+        writeln!(
+            out,
+            "| `{}` | {} | `{}` | {} | {} |",
+            spec.name, spec.kind, value, runtime, spec.description
+        )?;
+    }
+    Ok(())
+}

@@ -1,0 +1,279 @@
+//! The ROS 2 parameters YAML file (the form `ros2 launch` writes, and `--params-file` reads).
+//!
+//! ```yaml
+//! /gearbox:
+//!   gearbox_sim:
+//!     ros__parameters: {crack_depth_m: 0.0, gear: {driver_teeth: 30}}
+//! /**:
+//!   ros__parameters: {use_sim_time: false}
+//! ```
+//!
+//! Top-level keys name nodes: a fully qualified name (`/ns/node`, nested maps of namespace
+//! parts are joined, as rcl does), or a pattern where `*` matches one name token and `**` any
+//! number of tokens (`/**`, `/**/gearbox_sim`). A key without a leading `/` is taken as absolute.
+//! Under `ros__parameters`, nested maps flatten to dotted names (`gear.driver_teeth`). Every
+//! section that matches the node applies, in file order; a later value overrides an earlier one.
+
+use std::path::{Path, PathBuf};
+
+use yaml_rust2::{Yaml, YamlLoader};
+
+use super::value::ParamValue;
+
+/// One parameter assignment read from a file.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ParamAssignment {
+    /// Dotted parameter name.
+    pub name: String,
+    /// The value as typed in the file.
+    pub value: ParamValue,
+    /// The node key of the section it came from (for messages).
+    pub section: String,
+}
+
+/// Errors reading a params file.
+#[derive(Debug, thiserror::Error)]
+pub enum ParamsFileError {
+    /// The file could not be read.
+    #[error("cannot read params file {path}: {source}")]
+    Io {
+        /// The file.
+        path: PathBuf,
+        /// The cause.
+        source: std::io::Error,
+    },
+    /// The file is not valid YAML.
+    #[error("params file {path} is not valid YAML: {message}")]
+    Syntax {
+        /// The file.
+        path: PathBuf,
+        /// The parser's message (with line and column).
+        message: String,
+    },
+    /// The file is YAML but not in the params-file form.
+    #[error("params file {path}: {message}")]
+    Structure {
+        /// The file.
+        path: PathBuf,
+        /// What is wrong, naming the key.
+        message: String,
+    },
+}
+
+/// Reads the parameter assignments of `file` that apply to the node `fully_qualified_name`
+/// (e.g. `/gearbox/gearbox_sim`).
+pub fn read_params_file(
+    file: &Path,
+    fully_qualified_name: &str,
+) -> Result<Vec<ParamAssignment>, ParamsFileError> {
+    let text = std::fs::read_to_string(file).map_err(|source| ParamsFileError::Io {
+        path: file.to_owned(),
+        source,
+    })?;
+    parse_params_text(&text, fully_qualified_name).map_err(|e| match e {
+        ParseError::Syntax(message) => ParamsFileError::Syntax {
+            path: file.to_owned(),
+            message,
+        },
+        ParseError::Structure(message) => ParamsFileError::Structure {
+            path: file.to_owned(),
+            message,
+        },
+    })
+}
+
+/// The file-independent part of [`read_params_file`].
+#[derive(Debug, Clone, PartialEq)]
+pub enum ParseError {
+    /// Not YAML.
+    Syntax(String),
+    /// Not the params-file form.
+    Structure(String),
+}
+
+/// Parses params-file text for the node `fully_qualified_name`.
+pub fn parse_params_text(
+    text: &str,
+    fully_qualified_name: &str,
+) -> Result<Vec<ParamAssignment>, ParseError> {
+    let docs = YamlLoader::load_from_str(text).map_err(|e| ParseError::Syntax(e.to_string()))?;
+    let mut out = Vec::new();
+    let Some(root) = docs.first() else {
+        return Ok(out);
+    };
+    let Yaml::Hash(root) = root else {
+        if matches!(root, Yaml::Null) {
+            return Ok(out);
+        }
+        return Err(ParseError::Structure(
+            "the top level must be a map of node names".into(),
+        ));
+    };
+    let node_tokens: Vec<&str> = split_name(fully_qualified_name);
+    for (key, value) in root {
+        collect_sections(key, value, "", &node_tokens, &mut out)?;
+    }
+    Ok(out)
+}
+
+fn split_name(name: &str) -> Vec<&str> {
+    name.split('/').filter(|t| !t.is_empty()).collect()
+}
+
+fn key_text(key: &Yaml) -> Result<String, ParseError> {
+    match key {
+        Yaml::String(s) => Ok(s.clone()),
+        Yaml::Integer(i) => Ok(i.to_string()),
+        Yaml::Boolean(b) => Ok(b.to_string()),
+        Yaml::Real(r) => Ok(r.clone()),
+        other => Err(ParseError::Structure(format!(
+            "key {other:?} is not a name"
+        ))),
+    }
+}
+
+fn collect_sections(
+    key: &Yaml,
+    value: &Yaml,
+    prefix: &str,
+    node_tokens: &[&str],
+    out: &mut Vec<ParamAssignment>,
+) -> Result<(), ParseError> {
+    let key = key_text(key)?;
+    if key == "ros__parameters" {
+        return Err(ParseError::Structure(format!(
+            "`ros__parameters` at `{}` has no node name above it",
+            if prefix.is_empty() { "/" } else { prefix }
+        )));
+    }
+    let section = format!("{}/{}", prefix, key.trim_matches('/'));
+    let Yaml::Hash(map) = value else {
+        return Err(ParseError::Structure(format!(
+            "node section `{section}` must be a map holding `ros__parameters`"
+        )));
+    };
+    for (child_key, child) in map {
+        if key_text(child_key)? == "ros__parameters" {
+            if pattern_matches(&split_name(&section), node_tokens) {
+                let Yaml::Hash(params) = child else {
+                    if matches!(child, Yaml::Null) {
+                        continue;
+                    }
+                    return Err(ParseError::Structure(format!(
+                        "`{section}: ros__parameters` must be a map"
+                    )));
+                };
+                for (name, value) in params {
+                    flatten(&key_text(name)?, value, &section, out)?;
+                }
+            }
+        } else {
+            collect_sections(child_key, child, &section, node_tokens, out)?;
+        }
+    }
+    Ok(())
+}
+
+fn flatten(
+    name: &str,
+    value: &Yaml,
+    section: &str,
+    out: &mut Vec<ParamAssignment>,
+) -> Result<(), ParseError> {
+    if let Yaml::Hash(map) = value {
+        for (child, child_value) in map {
+            flatten(
+                &format!("{name}.{}", key_text(child)?),
+                child_value,
+                section,
+                out,
+            )?;
+        }
+        return Ok(());
+    }
+    let value = ParamValue::from_yaml(value).map_err(|why| {
+        ParseError::Structure(format!("parameter `{name}` in section `{section}`: {why}"))
+    })?;
+    out.push(ParamAssignment {
+        name: name.to_owned(),
+        value,
+        section: section.to_owned(),
+    });
+    Ok(())
+}
+
+/// Matches a node-name pattern (tokens, `*` one token, `**` any number) against a name.
+pub fn pattern_matches(pattern: &[&str], name: &[&str]) -> bool {
+    match pattern.split_first() {
+        None => name.is_empty(),
+        Some((&"**", rest)) => (0..=name.len()).any(|skip| pattern_matches(rest, &name[skip..])),
+        Some((&token, rest)) => match name.split_first() {
+            Some((&first, name_rest)) => {
+                (token == "*" || token == first) && pattern_matches(rest, name_rest)
+            }
+            None => false,
+        },
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    // Forms from ros.md / rcl_yaml_param_parser: fully qualified keys, nested namespaces,
+    // wildcards, nested parameter maps.
+    #[test]
+    fn wildcards_and_nesting() {
+        let text = "
+/gearbox:
+  gearbox_sim:
+    ros__parameters: {crack_depth_m: 0.001, gear: {driver_teeth: 31}}
+/**:
+  ros__parameters: {use_sim_time: false}
+/other/node:
+  ros__parameters: {crack_depth_m: 0.5}
+/**/gearbox_sim:
+  ros__parameters:
+    load_torque_nm: 50.0
+";
+        let got = parse_params_text(text, "/gearbox/gearbox_sim").unwrap();
+        let names: Vec<_> = got.iter().map(|a| a.name.as_str()).collect();
+        assert_eq!(
+            names,
+            [
+                "crack_depth_m",
+                "gear.driver_teeth",
+                "use_sim_time",
+                "load_torque_nm"
+            ]
+        );
+        assert_eq!(got[1].value, ParamValue::Integer(31));
+        assert_eq!(got[0].section, "/gearbox/gearbox_sim");
+    }
+
+    #[test]
+    fn patterns() {
+        let n = ["gearbox", "gearbox_sim"];
+        assert!(pattern_matches(&["**"], &n));
+        assert!(pattern_matches(&["**", "gearbox_sim"], &n));
+        assert!(pattern_matches(&["*", "gearbox_sim"], &n));
+        assert!(!pattern_matches(&["*"], &n));
+        assert!(pattern_matches(&["gearbox_sim"], &["gearbox_sim"]));
+        assert!(!pattern_matches(&["other"], &n));
+        assert!(pattern_matches(&["**", "gearbox", "**"], &n));
+    }
+
+    #[test]
+    fn errors_name_the_problem() {
+        let err = parse_params_text("ros__parameters: {a: 1}", "/n").unwrap_err();
+        assert!(matches!(err, ParseError::Structure(m) if m.contains("no node name")));
+        let err = parse_params_text("/n: [1, 2]", "/n").unwrap_err();
+        assert!(matches!(err, ParseError::Structure(m) if m.contains("/n")));
+        let err = parse_params_text("/n: {ros__parameters: {a: [1, x]}}", "/n").unwrap_err();
+        assert!(matches!(err, ParseError::Structure(m) if m.contains("`a`")));
+        assert!(matches!(
+            parse_params_text("/n: {ros__parameters: {a: [1", "/n"),
+            Err(ParseError::Syntax(_))
+        ));
+    }
+}

@@ -1,0 +1,421 @@
+//! Time-varying mesh stiffness of the (cracked) gear pair (physics.md sections 2 and 3).
+//!
+//! `1/k_pair(s) = 1/k_h + sum over both teeth (1/k_b + 1/k_s + 1/k_a + 1/k_f)` and the mesh
+//! stiffness at driver angle `theta1` is the sum over the one or two pairs in contact. A tooth
+//! whose crack depth varies across the face width is sliced into strips of equal width that act
+//! in parallel (the slicing of Chen & Shao 2011): its beam stiffness (bending, shear and axial in
+//! series) is the mean over the strips of the full-width beam stiffness at each strip's depth.
+//! The strips are uncoupled (no shear transfer between neighbours), which over-predicts the loss
+//! of a crack that is deep over a short part of the face; Hertz contact and the fillet foundation
+//! act on the whole width and do not see the crack (Chaari et al. 2009, Chen & Shao 2011).
+
+use super::PhysicsError;
+use super::compliance::{
+    BeamCompliance, CrackSection, FilletFoundation, GaussRule, Quadrature, SectionMoments,
+    hertz_compliance_m_per_n,
+};
+use super::involute::{PairGeometry, tooth_of_pair};
+use super::params::{GearPairParams, GearSide, MaterialParams, RootModel, ToothCrack};
+
+/// Stiffness of the parts of one loaded tooth (N/m); the beam parts are for the full face width.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ToothStiffness {
+    /// Bending stiffness k_b (strip-averaged for a sliced crack).
+    pub bending_n_per_m: f64,
+    /// Shear stiffness k_s (strip-averaged for a sliced crack).
+    pub shear_n_per_m: f64,
+    /// Axial compression stiffness k_a (strip-averaged for a sliced crack).
+    pub axial_n_per_m: f64,
+    /// Beam stiffness of the tooth: bending, shear and axial in series, strips in parallel.
+    pub beam_n_per_m: f64,
+    /// Fillet-foundation stiffness k_f (infinite for the clamped-at-base model).
+    pub foundation_n_per_m: f64,
+}
+
+/// One tooth pair in contact and its stiffness breakdown.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PairStiffness {
+    /// Pair index `j` (pair j enters at driver angle 2 pi j / z1).
+    pub pair_index: i64,
+    /// Driver tooth `j mod z1`.
+    pub driver_tooth: u32,
+    /// Driven tooth `j mod z2`.
+    pub driven_tooth: u32,
+    /// Position of the contact on the line of action, from T1 (m).
+    pub position_m: f64,
+    /// Pair stiffness k_pair (N/m).
+    pub stiffness_n_per_m: f64,
+    /// Hertzian contact stiffness k_h (N/m).
+    pub hertz_n_per_m: f64,
+    /// The driver tooth's parts.
+    pub driver: ToothStiffness,
+    /// The driven tooth's parts.
+    pub driven: ToothStiffness,
+}
+
+/// The pairs in contact at one instant and the total mesh stiffness.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct MeshContact {
+    /// Number of pairs in contact (1 or 2).
+    pub count: usize,
+    /// Pair indices; entry 0 is the newest pair (entered last).
+    pub pair_index: [i64; 2],
+    /// LOA positions of the pairs (m).
+    pub position_m: [f64; 2],
+    /// Pair stiffnesses (N/m).
+    pub pair_stiffness_n_per_m: [f64; 2],
+    /// Total mesh stiffness k_m (N/m).
+    pub stiffness_n_per_m: f64,
+}
+
+#[derive(Debug, Clone)]
+struct CrackedTooth {
+    crack: ToothCrack,
+    /// One section table per face-width strip.
+    strips: Vec<SectionMoments>,
+}
+
+/// The mesh-stiffness engine of one gear pair with its cracks.
+#[derive(Debug, Clone)]
+pub struct MeshStiffness {
+    geometry: PairGeometry,
+    material: MaterialParams,
+    quadrature: Quadrature,
+    hertz_compliance_m_per_n: f64,
+    /// Healthy section tables: [driver, driven].
+    healthy: [SectionMoments; 2],
+    /// Fillet foundations: [driver, driven]; `None` for the clamped-at-base model.
+    foundation: [Option<FilletFoundation>; 2],
+    cracks: Vec<CrackedTooth>,
+    /// The tooth whose pair's entry into contact is angle 0 of a revolution table.
+    reference: (GearSide, u32),
+}
+
+impl MeshStiffness {
+    /// Builds the engine. `cracks` may be empty (healthy pair); the first crack's tooth is the
+    /// reference tooth of revolution tables (else driven tooth 0).
+    pub fn new(
+        params: &GearPairParams,
+        material: &MaterialParams,
+        cracks: &[ToothCrack],
+        quadrature: Quadrature,
+    ) -> Result<Self, PhysicsError> {
+        material.validate()?;
+        let geometry = PairGeometry::new(params)?;
+        let healthy = [
+            SectionMoments::new(&geometry.driver, None, quadrature),
+            SectionMoments::new(&geometry.driven, None, quadrature),
+        ];
+        let foundation = match params.root_model {
+            RootModel::FilletFoundation => [
+                Some(FilletFoundation::new(&geometry.driver)),
+                Some(FilletFoundation::new(&geometry.driven)),
+            ],
+            RootModel::ClampedAtBase => [None, None],
+        };
+        let hertz_compliance_m_per_n = hertz_compliance_m_per_n(material, params.face_width_m);
+        let mut engine = Self {
+            geometry,
+            material: material.clone(),
+            quadrature,
+            hertz_compliance_m_per_n,
+            healthy,
+            foundation,
+            cracks: Vec::new(),
+            reference: (GearSide::Driven, 0),
+        };
+        engine.set_cracks(cracks)?;
+        Ok(engine)
+    }
+
+    /// Replaces the cracks (the fast path when a crack grows while the simulation runs: only the
+    /// cracked teeth's section tables are rebuilt). On error the old cracks stay in effect.
+    pub fn set_cracks(&mut self, cracks: &[ToothCrack]) -> Result<(), PhysicsError> {
+        let mut built = Vec::with_capacity(cracks.len());
+        for (index, crack) in cracks.iter().enumerate() {
+            self.check_crack(crack)?;
+            if cracks[..index]
+                .iter()
+                .any(|c| c.gear == crack.gear && c.tooth == crack.tooth)
+            {
+                return Err(PhysicsError::InvalidCrack(format!(
+                    "tooth {} of the {} gear is cracked twice",
+                    crack.tooth,
+                    crack.gear.as_str()
+                )));
+            }
+            built.push(self.build_cracked_tooth(crack));
+        }
+        self.reference = cracks
+            .first()
+            .map_or((GearSide::Driven, 0), |c| (c.gear, c.tooth));
+        self.cracks = built;
+        Ok(())
+    }
+
+    /// Sets the reference tooth (angle 0 of revolution tables) explicitly, e.g. for a healthy
+    /// pair whose configured crack has depth 0.
+    pub fn set_reference_tooth(&mut self, gear: GearSide, tooth: u32) {
+        self.reference = (gear, tooth);
+    }
+
+    /// The deepest crack the model accepts at `angle_deg` on `gear` (exclusive): the remaining
+    /// ligament `h + h_q` must stay positive under the load at the tooth tip (physics.md 3).
+    pub fn severed_depth_limit_m(&self, gear: GearSide, angle_deg: f64) -> f64 {
+        let g = self.geometry.gear(gear);
+        (g.root_half_thickness_m() + g.tip_half_thickness_m()) / angle_deg.to_radians().sin()
+    }
+
+    fn check_crack(&self, crack: &ToothCrack) -> Result<(), PhysicsError> {
+        let teeth = self.geometry.gear(crack.gear).teeth;
+        if crack.tooth >= teeth {
+            return Err(PhysicsError::InvalidCrack(format!(
+                "crack tooth {} does not exist on the {} gear ({} teeth: 0..{})",
+                crack.tooth,
+                crack.gear.as_str(),
+                teeth,
+                teeth - 1
+            )));
+        }
+        if !(crack.angle_deg.is_finite() && crack.angle_deg > 0.0 && crack.angle_deg < 90.0) {
+            return Err(PhysicsError::InvalidCrack(format!(
+                "crack angle {} deg is outside (0, 90) deg",
+                crack.angle_deg
+            )));
+        }
+        if crack.depth_profile_m.is_empty() || crack.depth_profile_m.len() > 64 {
+            return Err(PhysicsError::InvalidCrack(format!(
+                "the crack depth profile has {} strips; give 1 to 64",
+                crack.depth_profile_m.len()
+            )));
+        }
+        let limit = self.severed_depth_limit_m(crack.gear, crack.angle_deg);
+        for &depth in &crack.depth_profile_m {
+            if !(depth.is_finite() && depth >= 0.0) {
+                return Err(PhysicsError::InvalidCrack(format!(
+                    "crack depth {depth} m is not a finite non-negative length"
+                )));
+            }
+            if depth >= limit {
+                return Err(PhysicsError::CrackTooDeep {
+                    depth_m: depth,
+                    limit_m: limit,
+                    angle_deg: crack.angle_deg,
+                });
+            }
+        }
+        Ok(())
+    }
+
+    fn build_cracked_tooth(&self, crack: &ToothCrack) -> CrackedTooth {
+        let gear = self.geometry.gear(crack.gear);
+        let sin_angle = crack.angle_deg.to_radians().sin();
+        let root_half = gear.root_half_thickness_m();
+        let strips = crack
+            .depth_profile_m
+            .iter()
+            .map(|&depth| {
+                let section = (depth > 0.0).then_some(CrackSection {
+                    crack_offset_m: root_half - depth * sin_angle,
+                    root_half_thickness_m: root_half,
+                });
+                SectionMoments::new(gear, section, self.quadrature)
+            })
+            .collect();
+        CrackedTooth {
+            crack: crack.clone(),
+            strips,
+        }
+    }
+
+    /// The gear pair geometry.
+    pub fn geometry(&self) -> &PairGeometry {
+        &self.geometry
+    }
+
+    /// The cracks in effect.
+    pub fn cracks(&self) -> impl Iterator<Item = &ToothCrack> {
+        self.cracks.iter().map(|c| &c.crack)
+    }
+
+    /// The reference tooth: its pair's entry into contact is angle 0 of revolution tables.
+    pub fn reference_tooth(&self) -> (GearSide, u32) {
+        self.reference
+    }
+
+    /// Pair index whose entry is angle 0 of revolution tables (pair j uses tooth j of both
+    /// gears modulo their teeth, so the reference tooth's index is its pair).
+    pub fn reference_pair_index(&self) -> i64 {
+        i64::from(self.reference.1)
+    }
+
+    /// Mesh cycles after which the stiffness repeats: one revolution of the reference gear,
+    /// or of both gears' least common multiple when both carry cracks.
+    pub fn period_mesh_cycles(&self) -> u64 {
+        let teeth = |side| u64::from(self.geometry.gear(side).teeth);
+        let mut period = teeth(self.reference.0);
+        for crack in &self.cracks {
+            period = lcm(period, teeth(crack.crack.gear));
+        }
+        period
+    }
+
+    fn side_index(side: GearSide) -> usize {
+        match side {
+            GearSide::Driver => 0,
+            GearSide::Driven => 1,
+        }
+    }
+
+    fn cracked_tooth(&self, side: GearSide, tooth: u32) -> Option<&CrackedTooth> {
+        self.cracks
+            .iter()
+            .find(|c| c.crack.gear == side && c.crack.tooth == tooth)
+    }
+
+    /// The parts of tooth `tooth` of `side` loaded at LOA position `position_m`.
+    pub fn tooth_stiffness(&self, side: GearSide, tooth: u32, position_m: f64) -> ToothStiffness {
+        let a1 = self.geometry.load_angle_rad(side, position_m);
+        let w = self.geometry.face_width_m;
+        let foundation_compliance = self.foundation[Self::side_index(side)]
+            .map_or(0.0, |f| f.compliance_m_per_n(a1, w, &self.material));
+        let beams: Vec<BeamCompliance> = match self.cracked_tooth(side, tooth) {
+            Some(cracked) => cracked
+                .strips
+                .iter()
+                .map(|s| s.compliances(a1, w, &self.material))
+                .collect(),
+            None => vec![self.healthy[Self::side_index(side)].compliances(a1, w, &self.material)],
+        };
+        let strips = beams.len() as f64;
+        let mean = |f: &dyn Fn(&BeamCompliance) -> f64| beams.iter().map(f).sum::<f64>() / strips;
+        ToothStiffness {
+            bending_n_per_m: mean(&|b| 1.0 / b.bending_m_per_n),
+            shear_n_per_m: mean(&|b| 1.0 / b.shear_m_per_n),
+            axial_n_per_m: mean(&|b| 1.0 / b.axial_m_per_n),
+            beam_n_per_m: mean(&|b| 1.0 / b.total_m_per_n()),
+            foundation_n_per_m: 1.0 / foundation_compliance,
+        }
+    }
+
+    /// Compliance (m/N) of one tooth at LOA position `s`: beam (strips in parallel) + foundation.
+    #[inline]
+    fn tooth_compliance_m_per_n(&self, side: GearSide, tooth: u32, position_m: f64) -> f64 {
+        let a1 = self.geometry.load_angle_rad(side, position_m);
+        let w = self.geometry.face_width_m;
+        let index = Self::side_index(side);
+        let foundation =
+            self.foundation[index].map_or(0.0, |f| f.compliance_m_per_n(a1, w, &self.material));
+        let beam = match self.cracked_tooth(side, tooth) {
+            Some(cracked) if cracked.strips.len() == 1 => cracked.strips[0]
+                .compliances(a1, w, &self.material)
+                .total_m_per_n(),
+            Some(cracked) => {
+                let mean_stiffness = cracked
+                    .strips
+                    .iter()
+                    .map(|s| 1.0 / s.compliances(a1, w, &self.material).total_m_per_n())
+                    .sum::<f64>()
+                    / cracked.strips.len() as f64;
+                1.0 / mean_stiffness
+            }
+            None => self.healthy[index]
+                .compliances(a1, w, &self.material)
+                .total_m_per_n(),
+        };
+        beam + foundation
+    }
+
+    /// Stiffness (N/m) of pair `pair_index` in contact at LOA position `position_m`.
+    #[inline]
+    pub fn pair_stiffness_n_per_m(&self, pair_index: i64, position_m: f64) -> f64 {
+        let driver_tooth = tooth_of_pair(pair_index, self.geometry.driver.teeth);
+        let driven_tooth = tooth_of_pair(pair_index, self.geometry.driven.teeth);
+        1.0 / (self.hertz_compliance_m_per_n
+            + self.tooth_compliance_m_per_n(GearSide::Driver, driver_tooth, position_m)
+            + self.tooth_compliance_m_per_n(GearSide::Driven, driven_tooth, position_m))
+    }
+
+    /// Full breakdown of pair `pair_index` at LOA position `position_m`.
+    pub fn pair_breakdown(&self, pair_index: i64, position_m: f64) -> PairStiffness {
+        let driver_tooth = tooth_of_pair(pair_index, self.geometry.driver.teeth);
+        let driven_tooth = tooth_of_pair(pair_index, self.geometry.driven.teeth);
+        PairStiffness {
+            pair_index,
+            driver_tooth,
+            driven_tooth,
+            position_m,
+            stiffness_n_per_m: self.pair_stiffness_n_per_m(pair_index, position_m),
+            hertz_n_per_m: 1.0 / self.hertz_compliance_m_per_n,
+            driver: self.tooth_stiffness(GearSide::Driver, driver_tooth, position_m),
+            driven: self.tooth_stiffness(GearSide::Driven, driven_tooth, position_m),
+        }
+    }
+
+    /// The pairs in contact at driver angle `theta1` (rad, pair 0 enters at 0) and the mesh
+    /// stiffness. At the instants where a pair enters or leaves, this is the right-hand limit
+    /// (contact is the half-open interval `s_A <= s < s_B`).
+    pub fn contact_at(&self, driver_angle_rad: f64) -> MeshContact {
+        let g = &self.geometry;
+        let cycle = g.mesh_angle_rad();
+        let newest = (driver_angle_rad / cycle).floor();
+        let phase = driver_angle_rad - newest * cycle;
+        let newest = newest as i64;
+        let r_b1 = g.driver.base_radius_m;
+        let s_new = (g.contact_start_m + r_b1 * phase).max(g.contact_start_m);
+        let s_old = s_new + g.base_pitch_m;
+        let k_new = self.pair_stiffness_n_per_m(newest, s_new);
+        if s_old < g.contact_end_m {
+            let k_old = self.pair_stiffness_n_per_m(newest - 1, s_old);
+            MeshContact {
+                count: 2,
+                pair_index: [newest, newest - 1],
+                position_m: [s_new, s_old],
+                pair_stiffness_n_per_m: [k_new, k_old],
+                stiffness_n_per_m: k_new + k_old,
+            }
+        } else {
+            MeshContact {
+                count: 1,
+                pair_index: [newest, newest - 1],
+                position_m: [s_new, s_old],
+                pair_stiffness_n_per_m: [k_new, 0.0],
+                stiffness_n_per_m: k_new,
+            }
+        }
+    }
+
+    /// Mean mesh stiffness over one period (`period_mesh_cycles`), integrated by Gauss-Legendre
+    /// over each smooth piece of each mesh cycle (not sampled), in N/m.
+    pub fn mean_stiffness_n_per_m(&self) -> f64 {
+        let g = &self.geometry;
+        let rule = GaussRule::new(24);
+        let double_end = (g.contact_ratio - 1.0) * g.base_pitch_m;
+        let cycles = self.period_mesh_cycles();
+        let start = self.reference_pair_index();
+        let mut sum = 0.0;
+        for cycle in 0..cycles as i64 {
+            let newest = start + cycle;
+            // Over one cycle the newest pair sweeps [s_A, s_A + p_b) and the previous one
+            // [s_A + p_b, s_B) during the double-contact part; integrate in s, then divide by p_b.
+            let s_a = g.contact_start_m;
+            sum += rule.integrate(s_a, s_a + g.base_pitch_m, |s| {
+                self.pair_stiffness_n_per_m(newest, s)
+            });
+            sum += rule.integrate(
+                s_a + g.base_pitch_m,
+                s_a + g.base_pitch_m + double_end,
+                |s| self.pair_stiffness_n_per_m(newest - 1, s),
+            );
+        }
+        sum / (cycles as f64 * g.base_pitch_m)
+    }
+}
+
+fn gcd(a: u64, b: u64) -> u64 {
+    if b == 0 { a } else { gcd(b, a % b) }
+}
+
+fn lcm(a: u64, b: u64) -> u64 {
+    a / gcd(a, b) * b
+}

@@ -1,0 +1,3 @@
+//! Pictures and reports for people: plots of stiffness, responses and spectra.
+
+pub mod plot;
