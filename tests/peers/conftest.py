@@ -1,0 +1,144 @@
+"""Shared fixtures of the peer tests: a Rust process under test and a Python Cyclone DDS peer,
+both inside one private, loopback-only network namespace.
+
+Run (from the repository root, as root):
+
+    python3 -m venv target/peer-venv
+    target/peer-venv/bin/pip install -r tests/peers/requirements.txt
+    cargo build --example ros_plumbing_demo
+    tests/peers/netns.sh target/peer-venv/bin/python -m pytest tests/peers -v
+
+The whole pytest session runs inside the namespace made by netns.sh; each test gets its own
+ROS_DOMAIN_ID so leftovers of one test cannot be discovered by the next. The session refuses to
+start outside a private namespace (any interface besides lo visible, or the host's netns).
+"""
+
+import itertools
+import os
+import signal
+import subprocess
+import time
+from pathlib import Path
+
+import pytest
+
+REPO_ROOT = Path(__file__).resolve().parents[2]
+
+
+def visible_interfaces():
+    """Interfaces of this process's network namespace (/proc/net/dev is per namespace,
+    unlike /sys/class/net, which shows the namespace that mounted sysfs)."""
+    lines = Path("/proc/net/dev").read_text().splitlines()[2:]
+    return sorted(line.split(":", 1)[0].strip() for line in lines)
+
+
+def in_private_loopback_namespace():
+    """True only if this process sees no interface but lo (so no DDS packet can reach eth0)
+    and its network namespace differs from the host's, as recorded by netns.sh (PID 1's
+    namespace is not readable in every container)."""
+    interfaces = visible_interfaces()
+    if interfaces != ["lo"]:
+        return False, f"interfaces other than lo are visible: {interfaces}"
+    own = os.stat("/proc/self/ns/net").st_ino
+    host = os.environ.get("GEARBOX_HOST_NETNS_INO")
+    if host is None:
+        try:
+            host = os.stat("/proc/1/ns/net").st_ino
+        except OSError:
+            return False, "host network namespace unknown (GEARBOX_HOST_NETNS_INO unset)"
+    if int(host) == own:
+        return False, "running in the host's network namespace"
+    return True, "ok"
+
+
+def pytest_configure(config):
+    ok, why = in_private_loopback_namespace()
+    if not ok:
+        pytest.exit(
+            f"refusing to run DDS peer tests outside a private loopback-only network namespace: "
+            f"{why}. Run through tests/peers/netns.sh.",
+            returncode=3,
+        )
+
+
+_domain_ids = itertools.count(11)
+
+
+@pytest.fixture
+def domain_id():
+    """A DDS domain id of this test alone."""
+    return next(_domain_ids)
+
+
+def rust_env(domain_id, **extra):
+    env = dict(os.environ)
+    env.update(
+        {
+            "RUST_LOG": "warn,rustdds=error",
+            "ROS_DISTRO": "jazzy",
+            "ROS_DOMAIN_ID": str(domain_id),
+        }
+    )
+    env.update({k: str(v) for k, v in extra.items()})
+    return env
+
+
+@pytest.fixture(scope="session")
+def demo_binary():
+    """The example under test; GEARBOX_DEMO_BIN overrides the default debug build path."""
+    path = Path(
+        os.environ.get(
+            "GEARBOX_DEMO_BIN", REPO_ROOT / "target" / "debug" / "examples" / "ros_plumbing_demo"
+        )
+    )
+    if not path.exists():
+        pytest.fail(f"{path} missing: run `cargo build --example ros_plumbing_demo` first")
+    return path
+
+
+@pytest.fixture
+def spawn():
+    """Starts processes (argv, env) and kills those still running at the end of the test."""
+    procs = []
+
+    def start(argv, env):
+        proc = subprocess.Popen(
+            [str(a) for a in argv],
+            env=env,
+            stdout=subprocess.PIPE,
+            stderr=subprocess.PIPE,
+            text=True,
+        )
+        procs.append(proc)
+        return proc
+
+    yield start
+    for proc in procs:
+        if proc.poll() is None:
+            proc.kill()
+        proc.communicate(timeout=5)
+
+
+def wait_until(predicate, timeout_s, poll_s=0.02):
+    """Polls predicate until it returns a truthy value or the timeout passes."""
+    deadline = time.monotonic() + timeout_s
+    while time.monotonic() < deadline:
+        value = predicate()
+        if value:
+            return value
+        time.sleep(poll_s)
+    return predicate()
+
+
+def stop_with(proc, sig, timeout_s):
+    """Sends sig and returns (exit code, seconds until exit), or (None, timeout) if it hangs."""
+    sent = time.monotonic()
+    proc.send_signal(sig)
+    try:
+        code = proc.wait(timeout=timeout_s)
+    except subprocess.TimeoutExpired:
+        return None, timeout_s
+    return code, time.monotonic() - sent
+
+
+__all__ = ["wait_until", "stop_with", "rust_env", "signal"]
