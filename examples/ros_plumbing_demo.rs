@@ -10,7 +10,8 @@
 //! ```text
 //! cargo run --example ros_plumbing_demo -- --ros-args -r __ns:=/demo -p gain:=2.0
 //! ```
-//! Run it only inside a loopback-only network namespace (see tests/peers/README.md).
+//! Run it only inside a loopback-only network namespace: `tests/peers/netns.sh <command>`
+//! (how to run the peer tests is in `tests/peers/conftest.py`).
 
 use std::error::Error;
 use std::process::ExitCode;

@@ -154,7 +154,7 @@ pub struct RosArgs {
 pub struct ParsedArgs {
     /// The ROS arguments.
     pub ros: RosArgs,
-    /// Every argument outside the `--ros-args` sections (including argv[0] if given).
+    /// Every argument outside the `--ros-args` sections (including `argv[0]` if given).
     pub remaining: Vec<String>,
 }
 

@@ -305,6 +305,7 @@ pub struct RosNode {
     logger: RosLogger,
     changes: Receiver<ParameterChange>,
     initial: Vec<Parameter>,
+    specs: Vec<ParameterSpec>,
     // Dropped last: RustDDS says goodbye when the participant goes.
     _context: Context,
 }
@@ -340,6 +341,7 @@ impl RosNode {
                 .map(|p| (p.name.clone(), p.value.clone())),
         );
         let initial = resolve_initial_parameters(&parameters, &overrides, validator.as_ref())?;
+        let specs = parameters.clone();
 
         let read_only: Arc<BTreeMap<String, bool>> = Arc::new(
             parameters
@@ -411,6 +413,7 @@ impl RosNode {
             logger,
             changes,
             initial,
+            specs,
             _context: context,
         })
     }
@@ -453,6 +456,13 @@ impl RosNode {
     /// The start-up values of all declared parameters, after overrides.
     pub fn initial_parameters(&self) -> &[Parameter] {
         &self.initial
+    }
+
+    /// The declared parameters with their descriptions and read-only flags. ros2-client's
+    /// `describe_parameters` service does not report these (it answers a placeholder
+    /// description and `read_only: false`); read-only is still enforced on every set.
+    pub fn parameter_specs(&self) -> &[ParameterSpec] {
+        &self.specs
     }
 
     /// The current value of a parameter.
