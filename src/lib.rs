@@ -5,9 +5,11 @@
 //! - `signal` and `sensor` hold the fault features and the accelerometer model (pure).
 //! - [`config`] holds the validated configuration and the ROS 2 params-file loader.
 //! - [`report`] draws plots.
+//! - [`ros`] holds the ROS 2 plumbing: `--ros-args`, the node, parameters, QoS, shutdown.
 //! - [`cli`] holds the command-line tools (thin I/O over the layers above).
 
 pub mod cli;
 pub mod config;
 pub mod physics;
 pub mod report;
+pub mod ros;
