@@ -204,11 +204,11 @@ mod tests {
 
     fn random_samples(seed: u64, n: usize) -> Vec<f64> {
         let mut rng = ChaCha8Rng::seed_from_u64(seed);
-        // Offset and skewed values so that all moments are non-trivial.
+        // Offset (like gravity on the axis) and skewed values so that all moments are non-trivial.
         (0..n)
             .map(|_| {
                 let u: f64 = rng.random();
-                1e3 + 3.0 * u * u - 0.5 * u
+                9.81 + 3.0 * u * u - 0.5 * u
             })
             .collect()
     }
