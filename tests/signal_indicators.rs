@@ -52,8 +52,16 @@ fn m6a_m8a_of_gaussian_noise() {
     let normal = Normal::new(0.0, 2.0).unwrap();
     let d: Vec<f64> = (0..len).map(|_| normal.sample(&mut rng)).collect();
     let root_n = (len as f64).sqrt();
-    assert!((m6a(&d) - 15.0).abs() < 4.0 * 100.8 / root_n, "M6A {}", m6a(&d));
-    assert!((m8a(&d) - 105.0).abs() < 4.0 * 1420.0 / root_n, "M8A {}", m8a(&d));
+    assert!(
+        (m6a(&d) - 15.0).abs() < 4.0 * 100.8 / root_n,
+        "M6A {}",
+        m6a(&d)
+    );
+    assert!(
+        (m8a(&d) - 105.0).abs() < 4.0 * 1420.0 / root_n,
+        "M8A {}",
+        m8a(&d)
+    );
 }
 
 // FM0 of a single mesh harmonic A cos(z theta): peak-to-peak 2A over the harmonic's amplitude
@@ -76,9 +84,14 @@ fn fm0_of_a_pure_mesh_harmonic_is_two() {
     // Phase 0 for harmonic 1 in the support signal: crest at theta = 0.
     let samples = signal.samples(&angles, 1);
     let mut context = FeatureContext::new(config).unwrap();
-    let features =
-        compute_features(&samples, &angles, 0.0, &mut context, &mut RunNormalization::default())
-            .unwrap();
+    let features = compute_features(
+        &samples,
+        &angles,
+        0.0,
+        &mut context,
+        &mut RunNormalization::default(),
+    )
+    .unwrap();
     assert!((features.fm0 - 2.0).abs() < 1e-3, "FM0 {}", features.fm0);
     assert!((features.mesh_harmonic_amplitudes[0] - 1.5).abs() < 1e-9);
 }
@@ -90,15 +103,25 @@ fn fm0_is_tsa_peak_to_peak_over_mesh_harmonic_sum() {
     let angles = constant_speed_angles(WINDOW, SHAFT_HZ, FS_HZ);
     let samples = CRACKED.samples(&angles, 5);
     let config = FeatureConfig::default();
-    let tsa = time_synchronous_average(&samples, &angles, config.tsa_points_per_revolution).unwrap();
+    let tsa =
+        time_synchronous_average(&samples, &angles, config.tsa_points_per_revolution).unwrap();
     let parts = decompose(&tsa.average, TEETH, 3, &mut SpectrumAnalyzer::new()).unwrap();
-    let peak_to_peak = tsa.average.iter().cloned().fold(f64::NEG_INFINITY, f64::max)
+    let peak_to_peak = tsa
+        .average
+        .iter()
+        .cloned()
+        .fold(f64::NEG_INFINITY, f64::max)
         - tsa.average.iter().cloned().fold(f64::INFINITY, f64::min);
     let mesh_sum: f64 = (1..=3).map(|n| parts.order_amplitudes[n * TEETH]).sum();
     let mut context = FeatureContext::new(config).unwrap();
-    let features =
-        compute_features(&samples, &angles, 0.0, &mut context, &mut RunNormalization::default())
-            .unwrap();
+    let features = compute_features(
+        &samples,
+        &angles,
+        0.0,
+        &mut context,
+        &mut RunNormalization::default(),
+    )
+    .unwrap();
     assert!((features.fm0 - peak_to_peak / mesh_sum).abs() < 1e-12 * features.fm0);
 }
 
@@ -118,10 +141,29 @@ fn impulse_per_revolution_raises_fm4_na4_fm0() {
     assert_eq!(healthy[..2], mixed[..2]);
     for (clean, faulty) in healthy[2..].iter().zip(&mixed[2..]) {
         // Healthy FM4 of Gaussian noise within ~5 standard errors sqrt(24/512) of 3.
-        assert!((clean.fm4 - 3.0).abs() < 5.0 * (24.0f64 / 512.0).sqrt(), "{}", clean.fm4);
-        assert!(faulty.fm4 > 2.0 * clean.fm4, "FM4 {} vs {}", faulty.fm4, clean.fm4);
-        assert!(faulty.na4 > 2.0 * clean.na4, "NA4 {} vs {}", faulty.na4, clean.na4);
-        assert!(faulty.fm0 > 1.2 * clean.fm0, "FM0 {} vs {}", faulty.fm0, clean.fm0);
+        assert!(
+            (clean.fm4 - 3.0).abs() < 5.0 * (24.0f64 / 512.0).sqrt(),
+            "{}",
+            clean.fm4
+        );
+        assert!(
+            faulty.fm4 > 2.0 * clean.fm4,
+            "FM4 {} vs {}",
+            faulty.fm4,
+            clean.fm4
+        );
+        assert!(
+            faulty.na4 > 2.0 * clean.na4,
+            "NA4 {} vs {}",
+            faulty.na4,
+            clean.na4
+        );
+        assert!(
+            faulty.fm0 > 1.2 * clean.fm0,
+            "FM0 {} vs {}",
+            faulty.fm0,
+            clean.fm0
+        );
         assert!(faulty.kurtosis > clean.kurtosis);
         assert!(
             faulty.envelope_tracked_shaft_amplitude > 5.0 * clean.envelope_tracked_shaft_amplitude
@@ -150,7 +192,11 @@ fn frequencies_and_window_metadata() {
     assert_eq!(features.sideband_amplitudes_other.len(), 18);
     // The healthy signal's mesh harmonics read back from the spectrum (noise sigma 0.05 adds
     // ~0.05 sqrt(2 / 16000) ~ 6e-4 per bin).
-    for (got, expected) in features.mesh_harmonic_amplitudes.iter().zip(HEALTHY.mesh_amplitudes) {
+    for (got, expected) in features
+        .mesh_harmonic_amplitudes
+        .iter()
+        .zip(HEALTHY.mesh_amplitudes)
+    {
         assert!((got - expected).abs() < 3e-3);
     }
 }

@@ -65,7 +65,10 @@ fn fft_path_matches_naive_dft() {
         let slow = naive_dft(&real_to_complex(&x));
         let scale = (len as f64).sqrt();
         for (k, (a, b)) in fast.iter().zip(&slow).enumerate() {
-            assert!((a - b).norm() < 1e-10 * scale, "len {len} bin {k}: {a} vs {b}");
+            assert!(
+                (a - b).norm() < 1e-10 * scale,
+                "len {len} bin {k}: {a} vs {b}"
+            );
         }
         // Amplitude convention 2|X_k|/N, DC and Nyquist not doubled.
         let amplitudes = analyzer

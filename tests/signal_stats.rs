@@ -20,7 +20,11 @@ fn sine_on_whole_periods() {
         .collect();
     let m = CentralMoments::from_samples(&x);
     assert!((m.rms() - amplitude / SQRT_2).abs() < 1e-12 * amplitude);
-    assert!((m.kurtosis() - 1.5).abs() < 1e-9, "kurtosis {}", m.kurtosis());
+    assert!(
+        (m.kurtosis() - 1.5).abs() < 1e-9,
+        "kurtosis {}",
+        m.kurtosis()
+    );
     assert!(m.skewness().abs() < 1e-9);
     assert!((m.crest_factor() - SQRT_2).abs() < 1e-9);
     assert!((m.peak_to_peak() - 2.0 * amplitude).abs() < 1e-12);
@@ -37,8 +41,16 @@ fn gaussian_noise_kurtosis_is_three() {
     let x: Vec<f64> = (0..len).map(|_| normal.sample(&mut rng)).collect();
     let m = CentralMoments::from_samples(&x);
     let n = len as f64;
-    assert!((m.kurtosis() - 3.0).abs() < 4.0 * (24.0 / n).sqrt(), "{}", m.kurtosis());
-    assert!(m.skewness().abs() < 4.0 * (6.0 / n).sqrt(), "{}", m.skewness());
+    assert!(
+        (m.kurtosis() - 3.0).abs() < 4.0 * (24.0 / n).sqrt(),
+        "{}",
+        m.kurtosis()
+    );
+    assert!(
+        m.skewness().abs() < 4.0 * (6.0 / n).sqrt(),
+        "{}",
+        m.skewness()
+    );
     // Standard error of the sample standard deviation: sigma / sqrt(2N).
     assert!((m.rms() - sigma).abs() < 4.0 * sigma / (2.0 * n).sqrt());
 }
@@ -47,7 +59,9 @@ fn gaussian_noise_kurtosis_is_three() {
 #[test]
 fn uniform_grid_moments() {
     let len = 100_001;
-    let x: Vec<f64> = (0..len).map(|i| -1.0 + 2.0 * i as f64 / (len - 1) as f64).collect();
+    let x: Vec<f64> = (0..len)
+        .map(|i| -1.0 + 2.0 * i as f64 / (len - 1) as f64)
+        .collect();
     let m = CentralMoments::from_samples(&x);
     assert!((m.kurtosis() - 1.8).abs() < 1e-4);
     assert!((m.rms() - 2.0 / 12f64.sqrt()).abs() < 1e-5);

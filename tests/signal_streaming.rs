@@ -25,8 +25,14 @@ fn batch_reference(config: &FeatureConfig, samples: &[f64], angles: &[f64]) -> V
         let range = start..start + window;
         let start_s = START_S + start as f64 / config.sample_rate_hz;
         out.push(
-            compute_features(&samples[range.clone()], &angles[range], start_s, &mut context, &mut run)
-                .unwrap(),
+            compute_features(
+                &samples[range.clone()],
+                &angles[range],
+                start_s,
+                &mut context,
+                &mut run,
+            )
+            .unwrap(),
         );
         start += hop;
     }
@@ -43,7 +49,11 @@ fn streamed(config: &FeatureConfig, samples: &[f64], angles: &[f64], seed: u64) 
         let max_chunk = if rng.random::<bool>() { 40 } else { 20_000 };
         let len = rng.random_range(0..=max_chunk).min(samples.len() - offset);
         let range = offset..offset + len;
-        out.extend(extractor.push(&samples[range.clone()], &angles[range]).unwrap());
+        out.extend(
+            extractor
+                .push(&samples[range.clone()], &angles[range])
+                .unwrap(),
+        );
         offset += len;
     }
     out
@@ -55,7 +65,11 @@ fn check_equal(config: FeatureConfig, total: usize, seeds: &[u64]) {
     let reference = batch_reference(&config, &samples, &angles);
     assert!(reference.len() >= 2);
     for &seed in seeds {
-        assert_eq!(streamed(&config, &samples, &angles, seed), reference, "seed {seed}");
+        assert_eq!(
+            streamed(&config, &samples, &angles, seed),
+            reference,
+            "seed {seed}"
+        );
     }
 }
 
@@ -101,7 +115,12 @@ fn rejected_chunks_leave_the_extractor_unchanged() {
     let angles = constant_speed_angles(16_000, SHAFT_HZ, FS_HZ);
     let samples = CRACKED.samples(&angles, 10);
     let mut extractor = FeatureExtractor::new(FeatureConfig::default(), 0.0).unwrap();
-    assert!(extractor.push(&samples[..100], &angles[..100]).unwrap().is_empty());
+    assert!(
+        extractor
+            .push(&samples[..100], &angles[..100])
+            .unwrap()
+            .is_empty()
+    );
     assert_eq!(
         extractor.push(&samples[100..200], &angles[100..199]),
         Err(SignalError::LengthMismatch {
@@ -144,15 +163,48 @@ fn too_slow_for_a_revolution_is_an_error() {
 #[test]
 fn bad_config_values_name_their_field() {
     let cases: [(FeatureConfig, &str); 6] = [
-        (FeatureConfig { mesh_harmonics: 0, ..Default::default() }, "mesh_harmonics"),
-        (FeatureConfig { mesh_harmonics: 10, ..Default::default() }, "mesh_harmonics"),
-        (FeatureConfig { sample_rate_hz: f64::NAN, ..Default::default() }, "sample_rate_hz"),
-        (FeatureConfig { window_samples: Some(100), ..Default::default() }, "window_samples"),
         (
-            FeatureConfig { tsa_points_per_revolution: 128, ..Default::default() },
+            FeatureConfig {
+                mesh_harmonics: 0,
+                ..Default::default()
+            },
+            "mesh_harmonics",
+        ),
+        (
+            FeatureConfig {
+                mesh_harmonics: 10,
+                ..Default::default()
+            },
+            "mesh_harmonics",
+        ),
+        (
+            FeatureConfig {
+                sample_rate_hz: f64::NAN,
+                ..Default::default()
+            },
+            "sample_rate_hz",
+        ),
+        (
+            FeatureConfig {
+                window_samples: Some(100),
+                ..Default::default()
+            },
+            "window_samples",
+        ),
+        (
+            FeatureConfig {
+                tsa_points_per_revolution: 128,
+                ..Default::default()
+            },
             "tsa_points_per_revolution",
         ),
-        (FeatureConfig { hop_samples: Some(0), ..Default::default() }, "hop_samples"),
+        (
+            FeatureConfig {
+                hop_samples: Some(0),
+                ..Default::default()
+            },
+            "hop_samples",
+        ),
     ];
     for (config, expected_field) in cases {
         match config.validate() {

@@ -59,7 +59,10 @@ fn tsa_converges_to_the_synchronous_part() {
         errors.push(error);
     }
     let ratio = errors[0] / errors[1];
-    assert!(ratio > 1.6 && ratio < 2.5, "error ratio {ratio}, expected ~2");
+    assert!(
+        ratio > 1.6 && ratio < 2.5,
+        "error ratio {ratio}, expected ~2"
+    );
 }
 
 // Noise-free synchronous signal at constant speed: the TSA is the signal itself (cubic
@@ -106,7 +109,8 @@ fn varying_speed_still_averages_right() {
 // difference (masks in the order domain, S = 3 shaft orders).
 #[test]
 fn decomposition_by_orders() {
-    let component = |order: f64, amplitude: f64, theta: f64| amplitude * (order * theta + 0.1).cos();
+    let component =
+        |order: f64, amplitude: f64, theta: f64| amplitude * (order * theta + 0.1).cos();
     let points = POINTS;
     let theta = |j: usize| TAU * j as f64 / points as f64;
     let tsa: Vec<f64> = (0..points)

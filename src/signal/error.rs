@@ -44,7 +44,9 @@ pub enum SignalError {
         angle_rad: f64,
     },
     /// The window covers less than one revolution of the tracked gear, so no TSA exists.
-    #[error("window too short: {sample_count} samples cover {revolutions} revolutions, at least 1 needed")]
+    #[error(
+        "window too short: {sample_count} samples cover {revolutions} revolutions, at least 1 needed"
+    )]
     WindowTooShort {
         /// Number of samples in the window.
         sample_count: usize,

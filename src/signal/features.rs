@@ -84,7 +84,11 @@ impl FeatureConfig {
     /// Checks every field and their combinations.
     pub fn validate(&self) -> Result<(), SignalError> {
         if !(self.sample_rate_hz.is_finite() && self.sample_rate_hz > 0.0) {
-            return Err(invalid("sample_rate_hz", self.sample_rate_hz, "must be finite and > 0"));
+            return Err(invalid(
+                "sample_rate_hz",
+                self.sample_rate_hz,
+                "must be finite and > 0",
+            ));
         }
         let f_shaft = self.nominal_tracked_shaft_frequency_hz;
         if !(f_shaft.is_finite() && f_shaft > 0.0) {
@@ -276,7 +280,10 @@ pub fn compute_features(
     check_increasing(shaft_angles_rad, None)?;
     let len = samples.len();
     if len < 4 {
-        return Err(SignalError::TooFewSamples { got: len, needed: 4 });
+        return Err(SignalError::TooFewSamples {
+            got: len,
+            needed: 4,
+        });
     }
     let config = &context.config;
     let analyzer = &mut context.analyzer;
@@ -302,7 +309,8 @@ pub fn compute_features(
     let envelope_spectrum = analyzer.envelope_spectrum(samples, fs, config.spectral_window)?;
     let envelope_tracked_shaft_amplitude = envelope_spectrum.amplitude_at(tracked_hz)?;
 
-    let tsa = time_synchronous_average(samples, shaft_angles_rad, config.tsa_points_per_revolution)?;
+    let tsa =
+        time_synchronous_average(samples, shaft_angles_rad, config.tsa_points_per_revolution)?;
     let parts = decompose(
         &tsa.average,
         mesh_order,

@@ -105,9 +105,11 @@ impl AmplitudeSpectrum {
         let mut out = Vec::with_capacity(harmonics * 2 * orders);
         for n in 1..=harmonics {
             for k in sideband_offsets(orders) {
-                out.push(self.amplitude_at(
-                    n as f64 * mesh_frequency_hz + k as f64 * shaft_frequency_hz,
-                )?);
+                out.push(
+                    self.amplitude_at(
+                        n as f64 * mesh_frequency_hz + k as f64 * shaft_frequency_hz,
+                    )?,
+                );
             }
         }
         Ok(out)
@@ -320,6 +322,9 @@ mod tests {
 
     #[test]
     fn sideband_layout_is_minus_then_plus() {
-        assert_eq!(sideband_offsets(3).collect::<Vec<_>>(), vec![-3, -2, -1, 1, 2, 3]);
+        assert_eq!(
+            sideband_offsets(3).collect::<Vec<_>>(),
+            vec![-3, -2, -1, 1, 2, 3]
+        );
     }
 }

@@ -61,7 +61,10 @@ pub fn time_synchronous_average(
     }
     let len = samples.len();
     if len < 4 {
-        return Err(SignalError::TooFewSamples { got: len, needed: 4 });
+        return Err(SignalError::TooFewSamples {
+            got: len,
+            needed: 4,
+        });
     }
     let last_step_rad = angles_rad[len - 1] - angles_rad[len - 2];
     let span_rad = angles_rad[len - 1] - angles_rad[0] + last_step_rad;
@@ -136,9 +139,11 @@ enum OrderClass {
 fn classify_order(order: usize, mesh_order: usize, shaft_harmonic_orders: usize) -> OrderClass {
     if order == 0 {
         OrderClass::Mean
-    } else if order <= shaft_harmonic_orders || order % mesh_order == 0 {
+    } else if order <= shaft_harmonic_orders || order.is_multiple_of(mesh_order) {
         OrderClass::ShaftOrMesh
-    } else if (order + 1) % mesh_order == 0 || (order > 1 && (order - 1) % mesh_order == 0) {
+    } else if (order + 1).is_multiple_of(mesh_order)
+        || (order > 1 && (order - 1).is_multiple_of(mesh_order))
+    {
         OrderClass::MeshSideband
     } else {
         OrderClass::Other

@@ -14,7 +14,9 @@ pub const TEETH: usize = 25;
 
 /// Constant-speed angles theta_n = 2 pi f n / fs.
 pub fn constant_speed_angles(len: usize, shaft_hz: f64, fs_hz: f64) -> Vec<f64> {
-    (0..len).map(|n| TAU * shaft_hz * n as f64 / fs_hz).collect()
+    (0..len)
+        .map(|n| TAU * shaft_hz * n as f64 / fs_hz)
+        .collect()
 }
 
 /// What the synthetic gear signal contains, as a function of the tracked angle.
@@ -39,7 +41,11 @@ impl GearSignal {
         if self.impulse_peak != 0.0 {
             // Angle to the cracked tooth at 1 rad, wrapped to (-pi, pi].
             let offset = (theta - 1.0).rem_euclid(TAU);
-            let wrapped = if offset > TAU / 2.0 { offset - TAU } else { offset };
+            let wrapped = if offset > TAU / 2.0 {
+                offset - TAU
+            } else {
+                offset
+            };
             let width_rad = 0.02;
             x += self.impulse_peak * (-(wrapped / width_rad).powi(2)).exp();
         }
