@@ -237,7 +237,8 @@ pub struct FeatureSet {
     pub sideband_level_factor: f64,
     /// (SB_-1 + SB_+1 of the TSA around mesh order z) / 2.
     pub sideband_index: f64,
-    /// Envelope-spectrum amplitude at the tracked shaft frequency.
+    /// Amplitude at the tracked shaft frequency of the spectrum of the whole-band Hilbert
+    /// envelope of the (mean-removed) window.
     pub envelope_tracked_shaft_amplitude: f64,
     /// Whole revolutions of the tracked gear averaged in the TSA (added field).
     pub tsa_revolutions: u32,

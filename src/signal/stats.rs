@@ -191,7 +191,7 @@ pub fn crest_factor(samples: &[f64]) -> f64 {
     CentralMoments::from_samples(samples).crest_factor()
 }
 
-/// Peak-to-peak max - min of a slice (0 for an empty slice is not defined: -inf).
+/// Peak-to-peak max - min of a slice (-inf for an empty slice).
 pub fn peak_to_peak(samples: &[f64]) -> f64 {
     CentralMoments::from_samples(samples).peak_to_peak()
 }
