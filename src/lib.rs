@@ -13,3 +13,4 @@ pub mod config;
 pub mod physics;
 pub mod report;
 pub mod ros;
+pub mod signal;
