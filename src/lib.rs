@@ -8,3 +8,4 @@
 
 pub mod config;
 pub mod physics;
+pub mod sensor;

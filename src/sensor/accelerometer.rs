@@ -1,0 +1,225 @@
+//! The streaming accelerometer: model-frame accelerations on the fine grid in, sensor samples
+//! at the output data rate out.
+
+use rand_chacha::ChaCha8Rng;
+
+use super::adc::Digitiser;
+use super::config::AccelerometerConfig;
+use super::error::SensorError;
+use super::noise::{GaussMarkovBias, NoiseStream, normal3, sensor_rng};
+use super::resample::{DecimatingLowPass, DecimatingLowPassConfig};
+use super::sample::SensorSample;
+
+/// One accelerometer. Per output sample, in this order: mounting (model -> sensor axes),
+/// anti-alias Butterworth on the fine grid, resampling at `t_n = t0 + n / ODR`, then gravity,
+/// constant bias, Gauss-Markov bias and white noise, then saturation and quantisation.
+/// Gravity and biases are added after the filter: they are constant or slow, so the unit DC
+/// gain of the filter would pass them unchanged, and adding them after avoids a start-up step
+/// response. White noise is added at the output rate with sigma = density x sqrt(bandwidth).
+#[derive(Debug, Clone)]
+pub struct Accelerometer {
+    config: AccelerometerConfig,
+    decimator: DecimatingLowPass,
+    digitiser: Digitiser,
+    /// Gravity plus constant bias, sensor axes, m/s^2.
+    offset_mps2: [f64; 3],
+    constant_bias_mps2: [f64; 3],
+    dynamic_bias: GaussMarkovBias,
+    white_sigma_mps2: f64,
+    white_rng: ChaCha8Rng,
+    saturation_counts: [u64; 3],
+}
+
+impl Accelerometer {
+    /// Sensor 0 of the run seeded `seed`, fed at `internal_rate_hz` (first fine sample at t = 0).
+    pub fn new(
+        config: &AccelerometerConfig,
+        internal_rate_hz: f64,
+        seed: u64,
+    ) -> Result<Self, SensorError> {
+        Self::new_for_sensor(config, internal_rate_hz, seed, 0)
+    }
+
+    /// Sensor `sensor_index` of the run seeded `seed`: its random streams are disjoint from
+    /// every other sensor's (see [`NoiseStream`]).
+    pub fn new_for_sensor(
+        config: &AccelerometerConfig,
+        internal_rate_hz: f64,
+        seed: u64,
+        sensor_index: u64,
+    ) -> Result<Self, SensorError> {
+        config.validate()?;
+        let decimator = DecimatingLowPass::new(&DecimatingLowPassConfig {
+            input_rate_hz: internal_rate_hz,
+            output_rate_hz: config.output_rate_hz,
+            cutoff_hz: config.bandwidth_hz,
+            filter_order: config.filter_order,
+        })
+        .map_err(|err| match err {
+            SensorError::NotPositive {
+                field: "input_rate_hz",
+                value,
+            } => SensorError::NotPositive {
+                field: "internal_rate_hz",
+                value,
+            },
+            SensorError::CutoffNotBelowNyquist {
+                cutoff_hz,
+                input_rate_hz,
+                ..
+            } => SensorError::CutoffNotBelowNyquist {
+                field: "bandwidth_hz",
+                cutoff_hz,
+                input_rate_hz,
+            },
+            other => other,
+        })?;
+        let mut bias_rng = sensor_rng(seed, sensor_index, NoiseStream::ConstantBias);
+        let constant_bias_mps2 = if config.constant_bias_sigma_mps2 > 0.0 {
+            normal3(&mut bias_rng, config.constant_bias_sigma_mps2)
+        } else {
+            [0.0; 3]
+        };
+        let gravity_mps2 = config.gravity.reading_at_rest_mps2();
+        let offset_mps2 = std::array::from_fn(|i| gravity_mps2[i] + constant_bias_mps2[i]);
+        let dynamic_bias = GaussMarkovBias::new(
+            config.dynamic_bias_sigma_mps2,
+            config.dynamic_bias_tau_s,
+            1.0 / config.output_rate_hz,
+            sensor_rng(seed, sensor_index, NoiseStream::DynamicBias),
+        );
+        Ok(Self {
+            config: config.clone(),
+            decimator,
+            digitiser: Digitiser::new(config.full_scale_mps2(), config.resolution_bits),
+            offset_mps2,
+            constant_bias_mps2,
+            dynamic_bias,
+            white_sigma_mps2: config.noise_sigma_mps2(),
+            white_rng: sensor_rng(seed, sensor_index, NoiseStream::White),
+            saturation_counts: [0; 3],
+        })
+    }
+
+    /// Sets the time of the first fine-grid sample, s (output `n` is at
+    /// `start_time_s + n / output_rate_hz`).
+    pub fn with_start_time_s(mut self, start_time_s: f64) -> Self {
+        self.decimator = self.decimator.with_start_time_s(start_time_s);
+        self
+    }
+
+    /// Feeds fine-grid model-frame accelerations (m/s^2, consecutive samples at the internal
+    /// rate) and appends the sensor samples that fall in them to `out`. Chunk boundaries do not
+    /// matter. A disabled sensor appends nothing.
+    pub fn push(&mut self, accel_model_mps2: &[[f64; 3]], out: &mut Vec<SensorSample>) {
+        if !self.config.enabled {
+            return;
+        }
+        let mounting = self.config.mounting;
+        let Self {
+            decimator,
+            digitiser,
+            offset_mps2,
+            dynamic_bias,
+            white_sigma_mps2,
+            white_rng,
+            saturation_counts,
+            ..
+        } = self;
+        let white_sigma = *white_sigma_mps2;
+        // Mount in place chunk-wise to keep the decimator's loop free of per-sample branches.
+        let mut mounted = [[0.0; 3]; 256];
+        for chunk in accel_model_mps2.chunks(mounted.len()) {
+            for (m, a) in mounted.iter_mut().zip(chunk) {
+                *m = mounting.apply(*a);
+            }
+            decimator.push_with(&mounted[..chunk.len()], |index, time_s, filtered| {
+                let bias = dynamic_bias.next_mps2();
+                let noise = if white_sigma > 0.0 {
+                    normal3(white_rng, white_sigma)
+                } else {
+                    [0.0; 3]
+                };
+                let accel_mps2 = std::array::from_fn(|axis| {
+                    let analog = filtered[axis] + offset_mps2[axis] + bias[axis] + noise[axis];
+                    let (digital, saturated) = digitiser.convert(analog);
+                    saturation_counts[axis] += u64::from(saturated);
+                    digital
+                });
+                out.push(SensorSample {
+                    index,
+                    time_s,
+                    accel_mps2,
+                });
+            });
+        }
+    }
+
+    /// Per-sample white-noise sigma, m/s^2 (density x sqrt(bandwidth)); sigma^2 goes on the
+    /// IMU covariance diagonal.
+    pub fn noise_sigma_mps2(&self) -> f64 {
+        self.white_sigma_mps2
+    }
+
+    /// Samples clamped at full scale so far, per sensor axis.
+    pub fn saturation_counts(&self) -> [u64; 3] {
+        self.saturation_counts
+    }
+
+    /// The constant bias drawn for this run, sensor axes, m/s^2.
+    pub fn constant_bias_mps2(&self) -> [f64; 3] {
+        self.constant_bias_mps2
+    }
+
+    /// The configuration.
+    pub fn config(&self) -> &AccelerometerConfig {
+        &self.config
+    }
+
+    /// Output data rate, Hz.
+    pub fn output_rate_hz(&self) -> f64 {
+        self.config.output_rate_hz
+    }
+
+    /// Lag of slow content behind the sample instants (the anti-alias filter's DC group
+    /// delay), s.
+    pub fn filter_delay_s(&self) -> f64 {
+        self.decimator.delay_s()
+    }
+
+    /// The resampler (filter design, ratio, counts).
+    pub fn decimator(&self) -> &DecimatingLowPass {
+        &self.decimator
+    }
+
+    /// Quantisation step, m/s^2, if quantising.
+    pub fn lsb_mps2(&self) -> Option<f64> {
+        self.digitiser.lsb_mps2()
+    }
+
+    /// Full scale, m/s^2, if saturating.
+    pub fn full_scale_mps2(&self) -> Option<f64> {
+        self.digitiser.full_scale_mps2()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn rejects_internal_rates_that_cannot_carry_the_bandwidth() {
+        let config = AccelerometerConfig::default();
+        let err = Accelerometer::new(&config, 10_000.0, 1).unwrap_err();
+        // 10 kHz grid: the 26.667 kHz ODR would need upsampling.
+        assert!(err.to_string().contains("output_rate_hz"), "{err}");
+        let err = Accelerometer::new(&config, -5.0, 1).unwrap_err();
+        assert!(err.to_string().contains("internal_rate_hz"), "{err}");
+        let slow = AccelerometerConfig {
+            output_rate_hz: 10_000.0,
+            ..config
+        };
+        let err = Accelerometer::new(&slow, 12_000.0, 1).unwrap_err();
+        assert!(err.to_string().contains("bandwidth_hz"), "{err}");
+    }
+}

@@ -1,0 +1,83 @@
+//! Saturation at full scale and quantisation at the LSB of the selected range.
+//!
+//! A digital output of `b` bits over `+-FS` has `LSB = 2 FS / 2^b` and two's complement codes
+//! `-2^(b-1) ..= 2^(b-1) - 1` (ST IIS3DWB datasheet, sensitivity: 0.061 mg/LSB at +-2 g,
+//! 0.488 mg/LSB at +-16 g, 16 bit). A value beyond `+-FS` is clamped to `+-FS` and counted as a
+//! saturation; it is then rounded to the nearest code (the top code is `FS - LSB`, as on the
+//! part).
+
+/// One axis' analog-to-digital conversion; a no-op when range and resolution are unset.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Digitiser {
+    full_scale_mps2: Option<f64>,
+    lsb_mps2: Option<f64>,
+    min_code: f64,
+    max_code: f64,
+}
+
+impl Digitiser {
+    /// Clamping at `+-full_scale_mps2` (if set) and quantisation to `bits` (if set; needs a
+    /// full scale, which config validation ensures).
+    pub fn new(full_scale_mps2: Option<f64>, bits: Option<u32>) -> Self {
+        let lsb_mps2 = match (full_scale_mps2, bits) {
+            (Some(fs), Some(b)) => Some(2.0 * fs / 2f64.powi(b as i32)),
+            _ => None,
+        };
+        let half_codes = bits.map_or(0.0, |b| 2f64.powi(b as i32 - 1));
+        Self {
+            full_scale_mps2,
+            lsb_mps2,
+            min_code: -half_codes,
+            max_code: half_codes - 1.0,
+        }
+    }
+
+    /// Size of one code step, m/s^2, if quantising.
+    pub fn lsb_mps2(&self) -> Option<f64> {
+        self.lsb_mps2
+    }
+
+    /// Full scale, m/s^2, if saturating.
+    pub fn full_scale_mps2(&self) -> Option<f64> {
+        self.full_scale_mps2
+    }
+
+    /// Converts one value; returns the output and whether it saturated.
+    #[inline]
+    pub fn convert(&self, value_mps2: f64) -> (f64, bool) {
+        let (clamped, saturated) = match self.full_scale_mps2 {
+            Some(fs) if value_mps2 > fs => (fs, true),
+            Some(fs) if value_mps2 < -fs => (-fs, true),
+            _ => (value_mps2, false),
+        };
+        let output = match self.lsb_mps2 {
+            Some(lsb) => {
+                (clamped / lsb)
+                    .round()
+                    .clamp(self.min_code, self.max_code)
+                    * lsb
+            }
+            None => clamped,
+        };
+        (output, saturated)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn clamps_and_rounds() {
+        // 3-bit over +-4: LSB 1, codes -4..=3.
+        let adc = Digitiser::new(Some(4.0), Some(3));
+        assert_eq!(adc.lsb_mps2(), Some(1.0));
+        assert_eq!(adc.convert(1.4), (1.0, false));
+        assert_eq!(adc.convert(-1.6), (-2.0, false));
+        assert_eq!(adc.convert(3.9), (3.0, false));
+        assert_eq!(adc.convert(9.0), (3.0, true));
+        assert_eq!(adc.convert(-9.0), (-4.0, true));
+        let passthrough = Digitiser::new(None, None);
+        assert_eq!(passthrough.convert(1e9), (1e9, false));
+    }
+}
