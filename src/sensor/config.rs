@@ -80,7 +80,7 @@ pub struct AccelerometerConfig {
     pub gravity: GravityConfig,
     /// Mapping of model axes to sensor axes (default: identity).
     pub mounting: Mounting,
-    /// Order of the anti-alias Butterworth, 1..=16 (default: 4).
+    /// Order of the anti-alias Butterworth, 1..=16 (default: 4; the ideal preset uses 8).
     pub filter_order: usize,
 }
 
@@ -92,7 +92,7 @@ impl Default for AccelerometerConfig {
 
 impl AccelerometerConfig {
     /// All fields from `preset`'s datasheet numbers; gravity on +z if the part senses it,
-    /// identity mounting, 4th-order filter.
+    /// identity mounting.
     pub fn from_preset(preset: SensorPreset) -> Self {
         let sheet = preset.datasheet();
         let mg = 1e-3 * STANDARD_GRAVITY_MPS2;
@@ -114,7 +114,7 @@ impl AccelerometerConfig {
                 ..GravityConfig::default()
             },
             mounting: Mounting::default(),
-            filter_order: 4,
+            filter_order: sheet.filter_order,
         }
     }
 

@@ -13,7 +13,10 @@
 //!   between 9 and 11 kHz folds back, as on a DAQ without its own anti-alias filter; choose
 //!   `output_rate_hz >= 22 kHz` or a lower `bandwidth_hz` to avoid it.
 //! - **ideal**: no noise, bias, quantisation, saturation or gravity; only the anti-alias
-//!   Butterworth at 0.4 x the output rate (8 kHz at 20 kHz) and the decimation.
+//!   filter and the decimation. Its filter is an 8th-order Butterworth at 0.4 x the output rate
+//!   (8 kHz at 20 kHz): a 4th order there lets enough of 11-19 kHz fold back to keep a
+//!   phase dependence of the RMS of stepped signals (0.44 % vs 0.20 % with 8th order, measured
+//!   in `tests/sensor_antialias.rs`). The parts' presets use a 4th order (a model choice).
 //!
 //! The bias numbers are assumptions, not datasheet figures (neither datasheet specifies a
 //! Gauss-Markov model): a constant bias sigma of 20 mg, of the order of typical MEMS zero-g
@@ -63,6 +66,8 @@ pub struct PresetDatasheet {
     pub dynamic_bias_tau_s: f64,
     /// Whether the part senses gravity.
     pub senses_gravity: bool,
+    /// Order of the anti-alias Butterworth (a model choice, not a datasheet number).
+    pub filter_order: usize,
 }
 
 impl SensorPreset {
@@ -96,6 +101,7 @@ impl SensorPreset {
                 dynamic_bias_sigma_mg: 0.5,
                 dynamic_bias_tau_s: 100.0,
                 senses_gravity: true,
+                filter_order: 4,
             },
             SensorPreset::Adxl1002 => PresetDatasheet {
                 output_rate_hz: 20_000.0,
@@ -108,6 +114,7 @@ impl SensorPreset {
                 dynamic_bias_sigma_mg: 0.5,
                 dynamic_bias_tau_s: 100.0,
                 senses_gravity: true,
+                filter_order: 4,
             },
             SensorPreset::Ideal => PresetDatasheet {
                 output_rate_hz: 20_000.0,
@@ -120,6 +127,7 @@ impl SensorPreset {
                 dynamic_bias_sigma_mg: 0.0,
                 dynamic_bias_tau_s: 100.0,
                 senses_gravity: false,
+                filter_order: 8,
             },
         }
     }
