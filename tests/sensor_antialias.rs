@@ -38,7 +38,13 @@ fn ideal(output_rate_hz: f64, bandwidth_hz: f64) -> AccelerometerConfig {
 
 fn sine_input(n: usize, freq_hz: f64) -> Vec<[f64; 3]> {
     (0..n)
-        .map(|i| [(2.0 * PI * freq_hz * i as f64 / INTERNAL_RATE_HZ).sin(), 0.0, 0.0])
+        .map(|i| {
+            [
+                (2.0 * PI * freq_hz * i as f64 / INTERNAL_RATE_HZ).sin(),
+                0.0,
+                0.0,
+            ]
+        })
         .collect()
 }
 
@@ -70,11 +76,16 @@ fn butterworth_magnitude_is_the_prewarped_analog_prototype() {
     for order in 1..=8 {
         let filter = ButterworthLowPass::design(order, fc, fs, "bandwidth_hz").unwrap();
         assert_eq!(filter.sections().len(), order.div_ceil(2));
-        for f in [0.0, 100.0, 1000.0, 6300.0, 10_000.0, 15_000.0, 40_000.0, 150_000.0] {
+        for f in [
+            0.0, 100.0, 1000.0, 6300.0, 10_000.0, 15_000.0, 40_000.0, 150_000.0,
+        ] {
             let ratio = (PI * f / fs).tan() / (PI * fc / fs).tan();
             let expected = 1.0 / (1.0 + ratio.powi(2 * order as i32)).sqrt();
             let got = filter.gain(f);
-            assert!((got - expected).abs() < 1e-9, "N={order}, f={f}: {got} vs {expected}");
+            assert!(
+                (got - expected).abs() < 1e-9,
+                "N={order}, f={f}: {got} vs {expected}"
+            );
         }
         assert!((filter.gain(fc) - 0.5f64.sqrt()).abs() < 1e-12);
         // DC group delay vs the analog prototype's (bilinear warping at fc/fs = 0.02 is < 1 %).
@@ -97,7 +108,10 @@ fn a_sine_above_the_output_nyquist_is_attenuated_as_designed() {
     let (amplitude, _) = fit_sine(&steady_x(&out, 0.01), 5000.0);
     let designed = sensor.decimator().filter().gain(15_000.0);
     assert!(designed < 0.05, "{designed}");
-    assert!((amplitude - designed).abs() < 1e-9, "{amplitude} vs {designed}");
+    assert!(
+        (amplitude - designed).abs() < 1e-9,
+        "{amplitude} vs {designed}"
+    );
 
     // Non-integer ratio (320 kHz -> 26.667 kHz): 20 kHz folds to 6.667 kHz; the linear
     // interpolation adds at most (pi 20k/320k)^2/2 = 1.9 % of the filtered amplitude.
@@ -109,7 +123,10 @@ fn a_sine_above_the_output_nyquist_is_attenuated_as_designed() {
     let designed = sensor.decimator().filter().gain(20_000.0);
     let bound = designed * (PI * 20_000.0 / INTERNAL_RATE_HZ).powi(2) / 2.0;
     assert!(designed < 0.02, "{designed}");
-    assert!((amplitude - designed).abs() <= bound, "{amplitude} vs {designed}");
+    assert!(
+        (amplitude - designed).abs() <= bound,
+        "{amplitude} vs {designed}"
+    );
 }
 
 #[test]
@@ -200,7 +217,9 @@ fn rms_of_a_stepped_signal_no_longer_depends_on_the_sample_phase() {
     let point_spread = relative_spread(&point_rms);
     let fine_spread = relative_spread(&fine_rms);
     let sensor_spread = relative_spread(&sensor_rms);
-    eprintln!("RMS spread: point {point_spread:e}, fine grid {fine_spread:e}, sensor {sensor_spread:e}");
+    eprintln!(
+        "RMS spread: point {point_spread:e}, fine grid {fine_spread:e}, sensor {sensor_spread:e}"
+    );
     // 12 or 13 of the 20 samples per period land in the +1 part: ~3 % RMS swing.
     assert!(point_spread > 0.02, "point-sampled spread {point_spread}");
     // The fine grid (the input) itself places each step to 1/320 of a period; the sensor output
@@ -242,7 +261,8 @@ fn sample_times_come_from_the_index_for_any_ratio() {
         let n_in = 100_001;
         let out = run(&mut sensor, &vec![[0.0; 3]; n_in]);
         // Output n exists once its position n fin/fout <= the last input index.
-        let expected_len = ((n_in - 1) as f64 * output_rate_hz / INTERNAL_RATE_HZ).floor() as usize + 1;
+        let expected_len =
+            ((n_in - 1) as f64 * output_rate_hz / INTERNAL_RATE_HZ).floor() as usize + 1;
         assert_eq!(out.len(), expected_len, "{output_rate_hz}");
         for (n, s) in out.iter().enumerate() {
             assert_eq!(s.time_s, start_time_s + n as f64 / output_rate_hz);
@@ -269,8 +289,17 @@ fn decimating_low_pass_helper_goes_from_sensor_rate_to_imu_rate_without_aliasing
         assert_eq!(out.len(), 2000);
         let (amplitude, _) = fit_sine(&steady_x(&out, 0.1), alias_hz);
         let designed = decimator.filter().gain(freq_hz);
-        assert!((amplitude - designed).abs() < 1e-6, "{freq_hz} Hz: {amplitude} vs {designed}");
+        assert!(
+            (amplitude - designed).abs() < 1e-6,
+            "{freq_hz} Hz: {amplitude} vs {designed}"
+        );
         assert!(out.iter().all(|s| s.accel_mps2[1] == -s.accel_mps2[0]));
     }
-    assert!(DecimatingLowPass::new(&config).unwrap().filter().gain(1700.0) < 4e-3);
+    assert!(
+        DecimatingLowPass::new(&config)
+            .unwrap()
+            .filter()
+            .gain(1700.0)
+            < 4e-3
+    );
 }

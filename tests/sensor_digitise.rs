@@ -65,12 +65,15 @@ fn saturation_clamps_at_full_scale_and_counts_every_clamped_sample() {
     let lsb = 2.0 * fs / 65_536.0;
     let mut expected_counts = [0u64; 3];
     for (digital, analog) in out.iter().zip(&analog) {
-        for axis in 0..3 {
-            let v = analog.accel_mps2[axis];
-            let d = digital.accel_mps2[axis];
+        for ((&d, &v), count) in digital
+            .accel_mps2
+            .iter()
+            .zip(&analog.accel_mps2)
+            .zip(expected_counts.iter_mut())
+        {
             assert!((-fs..=fs - lsb).contains(&d), "{d} outside the code range");
             if v.abs() > fs {
-                expected_counts[axis] += 1;
+                *count += 1;
                 let rail = if v > 0.0 { fs - lsb } else { -fs };
                 assert_eq!(d, rail);
             } else {
@@ -106,7 +109,13 @@ fn outputs_are_integer_multiples_of_the_lsb_of_the_selected_range() {
         // The step is one LSB: a slow noiseless ramp through +-0.01 g visits adjacent codes.
         let quiet = noiseless_iis3dwb(range_g);
         let ramp: Vec<[f64; 3]> = (0..320_000)
-            .map(|i| [0.02 * STANDARD_GRAVITY_MPS2 * (i as f64 / 320_000.0 - 0.5), 0.0, 0.0])
+            .map(|i| {
+                [
+                    0.02 * STANDARD_GRAVITY_MPS2 * (i as f64 / 320_000.0 - 0.5),
+                    0.0,
+                    0.0,
+                ]
+            })
             .collect();
         let mut codes: Vec<i64> = run(
             &mut Accelerometer::new(&quiet, INTERNAL_RATE_HZ, 2).unwrap(),
@@ -119,7 +128,10 @@ fn outputs_are_integer_multiples_of_the_lsb_of_the_selected_range() {
         codes.dedup();
         let steps: Vec<i64> = codes.windows(2).map(|w| w[1] - w[0]).collect();
         assert!(steps.len() > 10, "{range_g} g: too few codes");
-        assert!(steps.iter().all(|&d| d == 1), "{range_g} g: steps {steps:?}");
+        assert!(
+            steps.iter().all(|&d| d == 1),
+            "{range_g} g: steps {steps:?}"
+        );
     }
 }
 
@@ -132,15 +144,15 @@ fn gravity_reads_plus_g_on_the_up_axis() {
     let out = run(&mut sensor, &vec![[0.0; 3]; 320_000]);
     let n = out.len() as f64;
     // Tolerance: 5 standard errors of the white noise plus 5 sigma of the slow bias.
-    let tolerance = 5.0 * config.noise_sigma_mps2() / n.sqrt() + 5.0 * config.dynamic_bias_sigma_mps2
+    let tolerance = 5.0 * config.noise_sigma_mps2() / n.sqrt()
+        + 5.0 * config.dynamic_bias_sigma_mps2
         + config.lsb_mps2().unwrap();
     let expected = [bias[0], bias[1], STANDARD_GRAVITY_MPS2 + bias[2]];
-    for axis in 0..3 {
+    for (axis, want) in expected.iter().enumerate() {
         let mean = out.iter().map(|s| s.accel_mps2[axis]).sum::<f64>() / n;
         assert!(
-            (mean - expected[axis]).abs() < tolerance,
-            "axis {axis}: {mean} vs {}",
-            expected[axis]
+            (mean - want).abs() < tolerance,
+            "axis {axis}: {mean} vs {want}"
         );
     }
     // -y pointing up: y reads -g; disabled gravity reads nothing; the ideal preset has none.

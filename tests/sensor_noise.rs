@@ -17,21 +17,18 @@ fn run(sensor: &mut Accelerometer, input: &[[f64; 3]]) -> Vec<SensorSample> {
     out
 }
 
-/// Pooled per-axis variances about each axis' mean, and the sample count per axis.
+/// Per-axis means and (population) variances.
 fn axis_moments(samples: &[SensorSample]) -> ([f64; 3], [f64; 3]) {
     let n = samples.len() as f64;
-    let mut mean = [0.0; 3];
-    for s in samples {
-        for a in 0..3 {
-            mean[a] += s.accel_mps2[a] / n;
-        }
-    }
-    let mut var = [0.0; 3];
-    for s in samples {
-        for a in 0..3 {
-            var[a] += (s.accel_mps2[a] - mean[a]).powi(2) / n;
-        }
-    }
+    let mean: [f64; 3] =
+        std::array::from_fn(|a| samples.iter().map(|s| s.accel_mps2[a]).sum::<f64>() / n);
+    let var = std::array::from_fn(|a| {
+        samples
+            .iter()
+            .map(|s| (s.accel_mps2[a] - mean[a]).powi(2))
+            .sum::<f64>()
+            / n
+    });
     (mean, var)
 }
 
@@ -187,9 +184,18 @@ fn bits(samples: &[SensorSample]) -> Vec<(u64, u64, [u64; 3])> {
 fn same_seed_gives_identical_bytes_and_another_seed_differs() {
     let config = AccelerometerConfig::default();
     let input = test_input(64_000, 320_000.0);
-    let a = run(&mut Accelerometer::new(&config, 320_000.0, 42).unwrap(), &input);
-    let b = run(&mut Accelerometer::new(&config, 320_000.0, 42).unwrap(), &input);
-    let c = run(&mut Accelerometer::new(&config, 320_000.0, 43).unwrap(), &input);
+    let a = run(
+        &mut Accelerometer::new(&config, 320_000.0, 42).unwrap(),
+        &input,
+    );
+    let b = run(
+        &mut Accelerometer::new(&config, 320_000.0, 42).unwrap(),
+        &input,
+    );
+    let c = run(
+        &mut Accelerometer::new(&config, 320_000.0, 43).unwrap(),
+        &input,
+    );
     assert!(!a.is_empty());
     assert_eq!(bits(&a), bits(&b));
     assert_ne!(bits(&a), bits(&c));
@@ -199,7 +205,10 @@ fn same_seed_gives_identical_bytes_and_another_seed_differs() {
 fn sensors_of_one_run_have_independent_noise_streams() {
     let config = white_noise_only(SensorPreset::Iis3dwb);
     let zeros = vec![[0.0; 3]; 320_000];
-    let alone = run(&mut Accelerometer::new(&config, 320_000.0, 5).unwrap(), &zeros);
+    let alone = run(
+        &mut Accelerometer::new(&config, 320_000.0, 5).unwrap(),
+        &zeros,
+    );
     // A second sensor created first and fed in between must not disturb sensor 0.
     let mut second = Accelerometer::new_for_sensor(&config, 320_000.0, 5, 1).unwrap();
     let mut first = Accelerometer::new_for_sensor(&config, 320_000.0, 5, 0).unwrap();

@@ -51,12 +51,7 @@ impl Digitiser {
             _ => (value_mps2, false),
         };
         let output = match self.lsb_mps2 {
-            Some(lsb) => {
-                (clamped / lsb)
-                    .round()
-                    .clamp(self.min_code, self.max_code)
-                    * lsb
-            }
+            Some(lsb) => (clamped / lsb).round().clamp(self.min_code, self.max_code) * lsb,
             None => clamped,
         };
         (output, saturated)

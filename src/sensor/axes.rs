@@ -85,7 +85,9 @@ impl FromStr for SignedAxis {
 
     /// Parses `+x`, `-y`, `z` (case-insensitive, surrounding spaces ignored).
     fn from_str(s: &str) -> Result<Self, Self::Err> {
-        let unknown = || SensorError::UnknownAxis { name: s.to_string() };
+        let unknown = || SensorError::UnknownAxis {
+            name: s.to_string(),
+        };
         let trimmed = s.trim().to_ascii_lowercase();
         let (negative, rest) = match trimmed.as_bytes().first() {
             Some(b'-') => (true, &trimmed[1..]),

@@ -240,7 +240,10 @@ mod tests {
             };
             config.validate().unwrap();
             let lsb_mg = config.lsb_mps2().unwrap() / (1e-3 * STANDARD_GRAVITY_MPS2);
-            assert!((lsb_mg - mg_per_lsb).abs() < 0.0005, "{range_g} g: {lsb_mg}");
+            assert!(
+                (lsb_mg - mg_per_lsb).abs() < 0.0005,
+                "{range_g} g: {lsb_mg}"
+            );
         }
     }
 

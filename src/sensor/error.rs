@@ -41,7 +41,9 @@ pub enum SensorError {
         bits: u32,
     },
     /// The full-scale range is not one the preset's part offers.
-    #[error("sensor field `full_scale_g` = {full_scale_g} is not selectable on {preset}; choose one of {allowed_g:?}")]
+    #[error(
+        "sensor field `full_scale_g` = {full_scale_g} is not selectable on {preset}; choose one of {allowed_g:?}"
+    )]
     FullScaleNotSelectable {
         /// Preset name.
         preset: &'static str,
@@ -77,7 +79,9 @@ pub enum SensorError {
         axes: [SignedAxis; 3],
     },
     /// A low-pass corner at or above the Nyquist frequency of the grid it runs on.
-    #[error("field `{field}` = {cutoff_hz} Hz must be below half the input rate ({input_rate_hz} Hz / 2): the filter runs on the input grid")]
+    #[error(
+        "field `{field}` = {cutoff_hz} Hz must be below half the input rate ({input_rate_hz} Hz / 2): the filter runs on the input grid"
+    )]
     CutoffNotBelowNyquist {
         /// Name of the field.
         field: &'static str,
@@ -87,7 +91,9 @@ pub enum SensorError {
         input_rate_hz: f64,
     },
     /// The output rate exceeds the input rate (the decimator does not upsample).
-    #[error("output rate `{field}` = {output_rate_hz} Hz exceeds the input rate {input_rate_hz} Hz; the decimator does not upsample")]
+    #[error(
+        "output rate `{field}` = {output_rate_hz} Hz exceeds the input rate {input_rate_hz} Hz; the decimator does not upsample"
+    )]
     OutputRateAboveInput {
         /// Name of the field.
         field: &'static str,
@@ -105,7 +111,9 @@ pub enum SensorError {
         valid: &'static str,
     },
     /// An axis name that is not known.
-    #[error("unknown sensor axis `{name}`; valid axes: +x, -x, +y, -y, +z, -z (a missing sign means +)")]
+    #[error(
+        "unknown sensor axis `{name}`; valid axes: +x, -x, +y, -y, +z, -z (a missing sign means +)"
+    )]
     UnknownAxis {
         /// The name given.
         name: String,

@@ -13,7 +13,7 @@
 //! Delay: a Butterworth low-pass has (for `f << f_c`) the group delay
 //! `tau ~ 1 / (2 pi f_c sin(pi / (2N)))` (e.g. 66 us for N = 4 at 6.3 kHz, 56 us for N = 2);
 //! [`ButterworthLowPass::group_delay_dc_s`] gives the exact value of the digital design.
-//! The `crate::sensor` crate docs do not hide it: sensor samples lag the input by this delay,
+//! The [`crate::sensor`] docs state it: sensor samples lag the input by this delay,
 //! as a real sensor's do.
 //!
 //! The `biquad` crate offers second-order sections from a Q but no order-N design, so the few

@@ -29,11 +29,7 @@ pub enum NoiseStream {
 /// The seeded generator of one sensor's component: seed `seed`, stream `4 sensor_index + c`.
 pub fn sensor_rng(seed: u64, sensor_index: u64, component: NoiseStream) -> ChaCha8Rng {
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
-    rng.set_stream(
-        sensor_index
-            .wrapping_mul(4)
-            .wrapping_add(component as u64),
-    );
+    rng.set_stream(sensor_index.wrapping_mul(4).wrapping_add(component as u64));
     rng
 }
 

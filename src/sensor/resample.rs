@@ -179,7 +179,11 @@ impl DecimatingLowPass {
                         }
                     }
                 };
-                emit(self.next_output, self.time_of_output_s(self.next_output), value);
+                emit(
+                    self.next_output,
+                    self.time_of_output_s(self.next_output),
+                    value,
+                );
                 self.next_output += 1;
                 self.schedule_next();
             }
@@ -196,8 +200,7 @@ impl DecimatingLowPass {
                 self.next_weight = 1.0;
             }
             Ratio::Fractional => {
-                let position =
-                    self.next_output as f64 * self.input_rate_hz / self.output_rate_hz;
+                let position = self.next_output as f64 * self.input_rate_hz / self.output_rate_hz;
                 let base = position.floor();
                 let frac = position - base;
                 if frac == 0.0 {
