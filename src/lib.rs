@@ -14,3 +14,4 @@ pub mod physics;
 pub mod report;
 pub mod ros;
 pub mod signal;
+pub mod sensor;
