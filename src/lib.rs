@@ -13,5 +13,5 @@ pub mod config;
 pub mod physics;
 pub mod report;
 pub mod ros;
-pub mod signal;
 pub mod sensor;
+pub mod signal;
