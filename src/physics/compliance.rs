@@ -159,11 +159,29 @@ impl SectionMoments {
         breaks.sort_by(f64::total_cmp);
         breaks.dedup();
         let panels = quadrature.panels_per_segment.max(1);
+        let thickness = |a: f64| match crack {
+            Some(c) => c.thickness_m(gear.half_thickness_m(a)),
+            None => 2.0 * gear.half_thickness_m(a),
+        };
         let mut edges = vec![tip];
         let mut from = tip;
         for to in breaks.into_iter().chain(std::iter::once(root)) {
+            // A deep crack past the centre line leaves a thin ligament at the tip, where
+            // 1/H^3 grows steeply: grade panels geometrically towards the tip so that each
+            // panel sees a thickness change of at most about a quarter of its own.
+            let ratio = thickness(from) / thickness(to).max(f64::MIN_POSITIVE);
+            let middle = from + 0.5 * (to - from);
+            let uniform_from = if ratio < 0.5 {
+                let levels = (1.0 / ratio).log2().ceil() as i32 + 2;
+                for k in (1..=levels).rev() {
+                    edges.push(from + (to - from) * 0.5f64.powi(k));
+                }
+                middle
+            } else {
+                from
+            };
             for i in 1..=panels {
-                edges.push(from + (to - from) * (i as f64) / (panels as f64));
+                edges.push(uniform_from + (to - uniform_from) * (i as f64) / (panels as f64));
             }
             from = to;
         }
