@@ -55,8 +55,14 @@ fn csv_contract() {
     assert_eq!(rows[0][col("pairs_in_contact")], "2");
     assert_eq!(rows[300][col("cracked_pair_in_contact")], "0");
     assert_eq!(rows[300][col("cracked_pair_k_n_per_m")], "");
-    let in_contact = rows.iter().filter(|r| r[col("cracked_pair_in_contact")] == "1").count();
-    assert!((195..=197).contains(&in_contact), "{in_contact} rows in contact");
+    let in_contact = rows
+        .iter()
+        .filter(|r| r[col("cracked_pair_in_contact")] == "1")
+        .count();
+    assert!(
+        (195..=197).contains(&in_contact),
+        "{in_contact} rows in contact"
+    );
     let k0: f64 = rows[0][col("k_mesh_n_per_m")].parse().unwrap();
     let healthy0: f64 = rows[0][col("k_mesh_healthy_n_per_m")].parse().unwrap();
     assert!(k0 < healthy0);
@@ -83,8 +89,20 @@ fn json_contract() {
 
 #[test]
 fn deterministic_output() {
-    let a = run(&["stiffness", "--crack-depth-m", "0.0016", "--step-deg", "0.5"]);
-    let b = run(&["stiffness", "--crack-depth-m", "0.0016", "--step-deg", "0.5"]);
+    let a = run(&[
+        "stiffness",
+        "--crack-depth-m",
+        "0.0016",
+        "--step-deg",
+        "0.5",
+    ]);
+    let b = run(&[
+        "stiffness",
+        "--crack-depth-m",
+        "0.0016",
+        "--step-deg",
+        "0.5",
+    ]);
     assert_eq!(a.stdout, b.stdout);
 }
 
@@ -96,13 +114,28 @@ fn params_file_and_overrides() {
         "p.yaml",
         "/**:\n  ros__parameters:\n    crack_depth_m: 0.0008\n    gear: {face_width_m: 0.025}\n",
     );
-    let from_file = run(&["stiffness", "--params-file", &file, "--step-deg", "5", "--format", "json"]);
+    let from_file = run(&[
+        "stiffness",
+        "--params-file",
+        &file,
+        "--step-deg",
+        "5",
+        "--format",
+        "json",
+    ]);
     assert!(from_file.status.success(), "{}", stderr(&from_file));
     let doc: serde_json::Value = serde_json::from_str(&stdout(&from_file)).unwrap();
     assert_eq!(doc["crack"]["depth_m"].as_f64().unwrap(), 0.0008);
     let overridden = run(&[
-        "stiffness", "--params-file", &file, "--crack-depth-m", "0.001", "--step-deg", "5",
-        "--format", "json",
+        "stiffness",
+        "--params-file",
+        &file,
+        "--crack-depth-m",
+        "0.001",
+        "--step-deg",
+        "5",
+        "--format",
+        "json",
     ]);
     let doc2: serde_json::Value = serde_json::from_str(&stdout(&overridden)).unwrap();
     assert_eq!(doc2["crack"]["depth_m"].as_f64().unwrap(), 0.001);
@@ -116,25 +149,63 @@ fn params_file_and_overrides() {
 #[test]
 fn bad_input_is_named() {
     let dir = tempfile::tempdir().unwrap();
-    let unknown = write(dir.path(), "unknown.yaml", "/**:\n  ros__parameters: {crak_depth_m: 0.001}\n");
-    let wrong_type = write(dir.path(), "type.yaml", "/**:\n  ros__parameters: {crack_depth_m: deep}\n");
-    let range = write(dir.path(), "range.yaml", "/**:\n  ros__parameters: {gear: {module_m: 5.0}}\n");
-    let syntax = write(dir.path(), "syntax.yaml", "/**:\n  ros__parameters: {crack_depth_m: [0.1\n");
-    let severed = write(dir.path(), "severed.yaml", "/**:\n  ros__parameters: {crack_depth_m: 0.0031}\n");
+    let unknown = write(
+        dir.path(),
+        "unknown.yaml",
+        "/**:\n  ros__parameters: {crak_depth_m: 0.001}\n",
+    );
+    let wrong_type = write(
+        dir.path(),
+        "type.yaml",
+        "/**:\n  ros__parameters: {crack_depth_m: deep}\n",
+    );
+    let range = write(
+        dir.path(),
+        "range.yaml",
+        "/**:\n  ros__parameters: {gear: {module_m: 5.0}}\n",
+    );
+    let syntax = write(
+        dir.path(),
+        "syntax.yaml",
+        "/**:\n  ros__parameters: {crack_depth_m: [0.1\n",
+    );
+    let severed = write(
+        dir.path(),
+        "severed.yaml",
+        "/**:\n  ros__parameters: {crack_depth_m: 0.0031}\n",
+    );
     let cases: Vec<(Vec<&str>, Vec<&str>)> = vec![
         (vec!["--step-deg", "0"], vec!["--step-deg"]),
         (vec!["--step-deg", "nan"], vec!["--step-deg"]),
         (vec!["--step-deg", "400"], vec!["--step-deg", "revolution"]),
         (vec!["--format", "xml"], vec!["--format"]),
         (vec!["--crack-depth-m", "-0.001"], vec!["crack_depth_m"]),
-        (vec!["--crack-depth-m", "0.01"], vec!["crack_depth_m", "severs"]),
+        (
+            vec!["--crack-depth-m", "0.01"],
+            vec!["crack_depth_m", "severs"],
+        ),
         (vec!["--crack-angle-deg", "95"], vec!["crack_angle_deg"]),
-        (vec!["--params-file", "/nonexistent/p.yaml"], vec!["/nonexistent/p.yaml"]),
-        (vec!["--params-file", &unknown], vec!["crak_depth_m", "unknown.yaml", "crack_depth_m"]),
-        (vec!["--params-file", &wrong_type], vec!["crack_depth_m", "type.yaml", "double"]),
-        (vec!["--params-file", &range], vec!["gear.module_m", "range.yaml"]),
+        (
+            vec!["--params-file", "/nonexistent/p.yaml"],
+            vec!["/nonexistent/p.yaml"],
+        ),
+        (
+            vec!["--params-file", &unknown],
+            vec!["crak_depth_m", "unknown.yaml", "crack_depth_m"],
+        ),
+        (
+            vec!["--params-file", &wrong_type],
+            vec!["crack_depth_m", "type.yaml", "double"],
+        ),
+        (
+            vec!["--params-file", &range],
+            vec!["gear.module_m", "range.yaml"],
+        ),
         (vec!["--params-file", &syntax], vec!["syntax.yaml", "YAML"]),
-        (vec!["--params-file", &severed], vec!["crack_depth_m", "severed.yaml", "severs"]),
+        (
+            vec!["--params-file", &severed],
+            vec!["crack_depth_m", "severed.yaml", "severs"],
+        ),
         (vec!["--plot", "/tmp/plot.txt"], vec![".png or .svg"]),
         (vec!["--bogus"], vec!["--bogus"]),
     ];
@@ -156,7 +227,13 @@ fn plot_files_are_written() {
     let dir = tempfile::tempdir().unwrap();
     for name in ["k.png", "k.svg"] {
         let path = dir.path().join(name);
-        let out = run(&["stiffness", "--crack-depth-m", "0.0012", "--plot", path.to_str().unwrap()]);
+        let out = run(&[
+            "stiffness",
+            "--crack-depth-m",
+            "0.0012",
+            "--plot",
+            path.to_str().unwrap(),
+        ]);
         assert!(out.status.success(), "{}", stderr(&out));
         let bytes = std::fs::read(&path).unwrap();
         if name.ends_with("png") {
@@ -178,5 +255,9 @@ fn closed_stdout_is_not_an_error() {
         .unwrap();
     drop(child.stdout.take());
     let out = child.wait_with_output().unwrap();
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
 }

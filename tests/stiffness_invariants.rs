@@ -22,7 +22,9 @@ fn driven_crack(depth_m: f64) -> ToothCrack {
 fn positions(engine: &MeshStiffness, n: usize) -> Vec<f64> {
     let g = engine.geometry();
     (0..n)
-        .map(|i| g.contact_start_m + (g.contact_end_m - g.contact_start_m) * (i as f64 + 0.5) / n as f64)
+        .map(|i| {
+            g.contact_start_m + (g.contact_end_m - g.contact_start_m) * (i as f64 + 0.5) / n as f64
+        })
         .collect()
 }
 
@@ -32,14 +34,24 @@ fn zero_depth_is_healthy() {
     let healthy = engine_with(&[], Quadrature::default());
     let zero = engine_with(&[driven_crack(0.0)], Quadrature::default());
     for s in positions(&healthy, 200) {
-        assert_eq!(healthy.pair_stiffness_n_per_m(0, s), zero.pair_stiffness_n_per_m(0, s));
+        assert_eq!(
+            healthy.pair_stiffness_n_per_m(0, s),
+            zero.pair_stiffness_n_per_m(0, s)
+        );
     }
     // ... and the limit q0 -> 0+ is continuous with it (the parallel-line rule measured from
     // min(h, h_root), see CrackSection::thickness_m).
     let tiny = engine_with(&[driven_crack(1e-9)], Quadrature::default());
     for s in positions(&healthy, 50) {
-        let (a, b) = (healthy.pair_stiffness_n_per_m(0, s), tiny.pair_stiffness_n_per_m(0, s));
-        assert!(((a - b) / a).abs() < 1e-6, "q0 = 1 nm changes k by {}", (a - b) / a);
+        let (a, b) = (
+            healthy.pair_stiffness_n_per_m(0, s),
+            tiny.pair_stiffness_n_per_m(0, s),
+        );
+        assert!(
+            ((a - b) / a).abs() < 1e-6,
+            "q0 = 1 nm changes k by {}",
+            (a - b) / a
+        );
     }
 }
 
@@ -56,13 +68,24 @@ fn stiffness_decreases_monotonically_with_depth() {
         .map(|&q| engine_with(&[driven_crack(q)], Quadrature::default()))
         .collect();
     for s in positions(&reference, 40) {
-        let ks: Vec<f64> = engines.iter().map(|e| e.pair_stiffness_n_per_m(0, s)).collect();
+        let ks: Vec<f64> = engines
+            .iter()
+            .map(|e| e.pair_stiffness_n_per_m(0, s))
+            .collect();
         for w in ks.windows(2) {
-            assert!(w[1] < w[0], "not decreasing at s = {s}: {} -> {}", w[0], w[1]);
+            assert!(
+                w[1] < w[0],
+                "not decreasing at s = {s}: {} -> {}",
+                w[0],
+                w[1]
+            );
         }
     }
     let means: Vec<f64> = engines.iter().map(|e| e.mean_stiffness_n_per_m()).collect();
-    assert!(means.windows(2).all(|w| w[1] < w[0]), "mean stiffness not decreasing");
+    assert!(
+        means.windows(2).all(|w| w[1] < w[0]),
+        "mean stiffness not decreasing"
+    );
 }
 
 /// The two crack cases (crack end before / past the centre line, h_q >= 0 / < 0) meet
@@ -77,8 +100,15 @@ fn continuous_across_the_two_crack_cases() {
     let before = engine_with(&[driven_crack(boundary - 1e-12)], Quadrature::default());
     let after = engine_with(&[driven_crack(boundary + 1e-12)], Quadrature::default());
     for s in positions(&reference, 100) {
-        let (a, b) = (before.pair_stiffness_n_per_m(0, s), after.pair_stiffness_n_per_m(0, s));
-        assert!(((a - b) / a).abs() < 1e-8, "jump {} at s = {s}", (a - b) / a);
+        let (a, b) = (
+            before.pair_stiffness_n_per_m(0, s),
+            after.pair_stiffness_n_per_m(0, s),
+        );
+        assert!(
+            ((a - b) / a).abs() < 1e-8,
+            "jump {} at s = {s}",
+            (a - b) / a
+        );
     }
 }
 
@@ -96,8 +126,14 @@ fn quadrature_converged() {
         let b = engine_with(&cracks, fine);
         for s in positions(&a, 300) {
             for pair in [0, 1] {
-                let (ka, kb) = (a.pair_stiffness_n_per_m(pair, s), b.pair_stiffness_n_per_m(pair, s));
-                assert!(((ka - kb) / kb).abs() < 1e-9, "q0 = {depth}, s = {s}: {ka} vs {kb}");
+                let (ka, kb) = (
+                    a.pair_stiffness_n_per_m(pair, s),
+                    b.pair_stiffness_n_per_m(pair, s),
+                );
+                assert!(
+                    ((ka - kb) / kb).abs() < 1e-9,
+                    "q0 = {depth}, s = {s}: {ka} vs {kb}"
+                );
             }
         }
     }
@@ -115,7 +151,10 @@ fn sliced_uniform_crack_equals_uniform_crack() {
         Quadrature::default(),
     );
     for s in positions(&uniform, 100) {
-        let (a, b) = (uniform.pair_stiffness_n_per_m(0, s), sliced.pair_stiffness_n_per_m(0, s));
+        let (a, b) = (
+            uniform.pair_stiffness_n_per_m(0, s),
+            sliced.pair_stiffness_n_per_m(0, s),
+        );
         assert!(((a - b) / a).abs() < 1e-13);
     }
 }
@@ -154,7 +193,10 @@ fn healthy_curve_is_periodic_in_the_mesh_cycle() {
         let a = healthy.contact_at(theta).stiffness_n_per_m;
         for k in [1.0, 7.0, -3.0, 149.0] {
             let b = healthy.contact_at(theta + k * cycle).stiffness_n_per_m;
-            assert!(((a - b) / a).abs() < 1e-9, "theta {theta}, shift {k}: {a} vs {b}");
+            assert!(
+                ((a - b) / a).abs() < 1e-9,
+                "theta {theta}, shift {k}: {a} vs {b}"
+            );
         }
     }
 }
@@ -169,7 +211,10 @@ fn cracked_curve_repeats_per_cracked_gear_revolution() {
     let g = cracked.geometry();
     for s in positions(&cracked, 30) {
         for pair in -30i64..60 {
-            let (h, c) = (healthy.pair_stiffness_n_per_m(pair, s), cracked.pair_stiffness_n_per_m(pair, s));
+            let (h, c) = (
+                healthy.pair_stiffness_n_per_m(pair, s),
+                cracked.pair_stiffness_n_per_m(pair, s),
+            );
             if pair.rem_euclid(25) == 0 {
                 assert!(c < h);
             } else {
@@ -207,15 +252,24 @@ fn contact_zones() {
 fn second_cracked_tooth() {
     let one = engine_with(&[driven_crack(1.0e-3)], Quadrature::default());
     let two = engine_with(
-        &[driven_crack(1.0e-3), ToothCrack::uniform(GearSide::Driver, 7, 0.8e-3, 45.0)],
+        &[
+            driven_crack(1.0e-3),
+            ToothCrack::uniform(GearSide::Driver, 7, 0.8e-3, 45.0),
+        ],
         Quadrature::default(),
     );
     assert_eq!(two.period_mesh_cycles(), 150);
     let s = one.geometry().pitch_point_m;
     assert!(two.pair_stiffness_n_per_m(7, s) < one.pair_stiffness_n_per_m(7, s));
     assert!(two.pair_stiffness_n_per_m(37, s) < one.pair_stiffness_n_per_m(37, s));
-    assert_eq!(two.pair_stiffness_n_per_m(8, s), one.pair_stiffness_n_per_m(8, s));
-    assert_eq!(two.pair_stiffness_n_per_m(25, s), one.pair_stiffness_n_per_m(25, s));
+    assert_eq!(
+        two.pair_stiffness_n_per_m(8, s),
+        one.pair_stiffness_n_per_m(8, s)
+    );
+    assert_eq!(
+        two.pair_stiffness_n_per_m(25, s),
+        one.pair_stiffness_n_per_m(25, s)
+    );
 }
 
 /// Beyond the severed-tooth limit the engine refuses the crack with a clear error, and a
@@ -228,10 +282,19 @@ fn severed_tooth_is_an_error() {
     let err = e.set_cracks(&[driven_crack(limit)]).unwrap_err();
     assert!(matches!(err, PhysicsError::CrackTooDeep { .. }), "{err}");
     assert!(err.to_string().contains("severs the tooth"));
-    assert_eq!(before, e.pair_stiffness_n_per_m(0, e.geometry().pitch_point_m));
+    assert_eq!(
+        before,
+        e.pair_stiffness_n_per_m(0, e.geometry().pitch_point_m)
+    );
     for bad in [f64::NAN, -1e-4, f64::INFINITY] {
         assert!(e.set_cracks(&[driven_crack(bad)]).is_err(), "{bad}");
     }
-    assert!(e.set_cracks(&[ToothCrack::uniform(GearSide::Driven, 25, 1e-3, 60.0)]).is_err());
-    assert!(e.set_cracks(&[ToothCrack::uniform(GearSide::Driven, 0, 1e-3, 90.0)]).is_err());
+    assert!(
+        e.set_cracks(&[ToothCrack::uniform(GearSide::Driven, 25, 1e-3, 60.0)])
+            .is_err()
+    );
+    assert!(
+        e.set_cracks(&[ToothCrack::uniform(GearSide::Driven, 0, 1e-3, 90.0)])
+            .is_err()
+    );
 }
