@@ -17,6 +17,9 @@ fn main() -> ExitCode {
         Command::Stiffness(args) => {
             gearbox_sim::cli::stiffness::run(args, &mut out).map_err(Into::into)
         }
+        Command::Features(args) => {
+            gearbox_sim::cli::features::run(args, &mut out).map_err(Into::into)
+        }
         Command::Params => gearbox_sim::cli::print_params(&mut out).map_err(Into::into),
     };
     let result = result.and_then(|()| out.flush().map_err(Into::into));
@@ -45,9 +48,13 @@ fn is_broken_pipe(e: &anyhow::Error) -> bool {
 
 /// Configuration and input errors are the user's to fix (2); anything else is 1.
 fn exit_code(e: &anyhow::Error) -> u8 {
+    use gearbox_sim::cli::features::FeaturesCommandError as F;
     use gearbox_sim::cli::stiffness::StiffnessCommandError as S;
     let usage = e.chain().any(|cause| {
-        cause
+        matches!(
+            cause.downcast_ref::<F>(),
+            Some(F::Config(_) | F::Input { .. } | F::Flag(_) | F::Signal { .. })
+        ) || cause
             .downcast_ref::<gearbox_sim::config::ConfigError>()
             .is_some()
             || matches!(

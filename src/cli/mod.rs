@@ -1,6 +1,7 @@
 //! The command-line tools. Each subcommand turns its raw flags into a validated configuration
 //! before any work starts, writes results to stdout (or a file) and diagnostics to stderr.
 
+pub mod features;
 pub mod stiffness;
 
 use std::path::PathBuf;
@@ -23,6 +24,8 @@ pub struct Cli {
 pub enum Command {
     /// Print the time-varying mesh stiffness over one revolution of the cracked gear.
     Stiffness(stiffness::StiffnessArgs),
+    /// Compute the gear condition indicators of a CSV recording, window by window.
+    Features(features::FeaturesArgs),
     /// List every parameter with its type, default and description.
     Params,
 }

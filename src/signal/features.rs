@@ -185,7 +185,7 @@ impl FeatureConfig {
 
 /// The fault features of one window. Field names and meanings match the ROS message
 /// `GearFaultFeatures.msg`; amplitudes and statistics are in the units of the input.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub struct FeatureSet {
     /// Time of the window's first sample, s.
     pub window_start_s: f64,
