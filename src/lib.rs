@@ -7,4 +7,5 @@
 //! - I/O layers (CLI, ROS node, recording, datasets) on top.
 
 pub mod config;
+pub mod msgs;
 pub mod physics;
