@@ -9,3 +9,4 @@
 pub mod config;
 pub mod msgs;
 pub mod physics;
+pub mod recording;
