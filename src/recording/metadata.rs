@@ -94,7 +94,10 @@ impl BagMetadata {
         }
         for topic in &self.topics {
             push(&mut out, "  - topic_metadata:".into());
-            push(&mut out, format!("      name: {}", yaml_scalar(&topic.name)));
+            push(
+                &mut out,
+                format!("      name: {}", yaml_scalar(&topic.name)),
+            );
             push(
                 &mut out,
                 format!("      type: {}", yaml_scalar(&topic.type_name)),
@@ -123,7 +126,10 @@ impl BagMetadata {
                     yaml_scalar(&topic.type_hash)
                 ),
             );
-            push(&mut out, format!("    message_count: {}", topic.message_count));
+            push(
+                &mut out,
+                format!("    message_count: {}", topic.message_count),
+            );
         }
         push(&mut out, "compression_format: \"\"".into());
         push(&mut out, "compression_mode: \"\"".into());
@@ -166,7 +172,10 @@ pub fn yaml_scalar(text: &str) -> String {
         && text
             .chars()
             .all(|c| c.is_ascii_alphanumeric() || matches!(c, '_' | '/' | '.' | '-'))
-        && text.chars().next().is_some_and(|c| c.is_ascii_alphabetic() || c == '/')
+        && text
+            .chars()
+            .next()
+            .is_some_and(|c| c.is_ascii_alphabetic() || c == '/')
         && !matches!(
             text,
             "true" | "false" | "null" | "yes" | "no" | "on" | "off" | "True" | "False" | "Null"

@@ -160,7 +160,10 @@ pub fn qos_profiles_yaml(profiles: &[QosProfile], names: bool) -> String {
             [
                 format!("- history: {}", encode(&HISTORY, p.history, names)),
                 format!("  depth: {}", p.depth),
-                format!("  reliability: {}", encode(&RELIABILITY, p.reliability, names)),
+                format!(
+                    "  reliability: {}",
+                    encode(&RELIABILITY, p.reliability, names)
+                ),
                 format!("  durability: {}", encode(&DURABILITY, p.durability, names)),
                 infinite("deadline"),
                 infinite("lifespan"),

@@ -254,7 +254,9 @@ fn repair_inner(dir: &Path, config: Option<&BagConfig>) -> Result<RepairReport, 
     for channel_id in 0..=u16::MAX {
         if let Some(channel) = reader.get_channel(channel_id) {
             rewrite.topic(&channel)?;
-            recovered_per_topic.entry(channel.topic.clone()).or_default();
+            recovered_per_topic
+                .entry(channel.topic.clone())
+                .or_default();
         }
     }
     rewrite.writer(None)?;

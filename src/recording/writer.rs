@@ -159,7 +159,8 @@ pub struct BagSummary {
 const MESSAGE_RECORD_OVERHEAD_BYTES: u64 = 1 + 8 + 2 + 4 + 8 + 8;
 
 /// Writes a rosbag2 bag directory: `<dir>/<dir name>_0.mcap` and, at [`finish`](Self::finish),
-/// `<dir>/metadata.yaml`. Dropping it without `finish` leaves a bag for [`super::repair`].
+/// `<dir>/metadata.yaml`. Dropped without `finish`, the MCAP library still closes the file
+/// but no `metadata.yaml` is written: [`super::repair`] writes it.
 pub struct BagWriter {
     dir: PathBuf,
     /// Where the MCAP is being written.
