@@ -74,10 +74,13 @@ fn bag(c: &mut Criterion) {
         ("none", ChunkCompression::None),
     ] {
         group.bench_function(format!("write_imu_{name}/{IMU_COUNT}"), |b| {
-            b.iter_with_setup(tempfile::tempdir, |temp| {
-                write_bag(&temp.path().join("bench"), compression);
-                temp
-            })
+            b.iter_with_setup(
+                || tempfile::tempdir().unwrap(),
+                |temp| {
+                    write_bag(&temp.path().join("bench"), compression);
+                    temp
+                },
+            )
         });
     }
     let source = tempfile::tempdir().unwrap();
