@@ -193,10 +193,10 @@ fn sideband_layout_is_row_major_negative_orders_first() {
         ..Default::default()
     };
     let order: Vec<usize> = (1..=3)
-        .flat_map(|n| [-2, -1, 1, 2].map(|k| features.sideband_index_of(n, k).unwrap()))
+        .flat_map(|n| [-2, -1, 1, 2].map(|k| features.sideband_position(n, k).unwrap()))
         .collect();
     assert_eq!(order, (0..12).collect::<Vec<_>>());
-    assert_eq!(features.sideband_index_of(1, 0), None);
-    assert_eq!(features.sideband_index_of(4, 1), None);
-    assert_eq!(features.sideband_index_of(1, 3), None);
+    assert_eq!(features.sideband_position(1, 0), None);
+    assert_eq!(features.sideband_position(4, 1), None);
+    assert_eq!(features.sideband_position(1, 3), None);
 }

@@ -103,7 +103,7 @@ impl GearFaultFeatures {
     /// Index into the sideband arrays of harmonic `n` (1..=H) and sideband order `k`
     /// (-K..=-1 or 1..=K), per the row-major layout documented in the `.msg`;
     /// `None` when out of range.
-    pub fn sideband_index_of(&self, n: u32, k: i32) -> Option<usize> {
+    pub fn sideband_position(&self, n: u32, k: i32) -> Option<usize> {
         let h = self.mesh_harmonic_count as i64;
         let kk = self.sideband_order_count as i64;
         let (n, k) = (n as i64, k as i64);

@@ -346,8 +346,6 @@ impl BagWriter {
             log_time: log_time_ns,
             publish_time: publish_time_ns,
         };
-        state.next_sequence = state.next_sequence.wrapping_add(1);
-        state.message_count += 1;
         if let Some(chunk) = &self.chunk {
             let span_ns = log_time_ns.abs_diff(chunk.first_log_time_ns);
             let too_long = span_ns >= self.config.chunk_duration_ns;
@@ -362,6 +360,9 @@ impl BagWriter {
                 path: self.write_path.clone(),
                 source,
             })?;
+        let state = &mut self.topics[topic.0];
+        state.next_sequence = state.next_sequence.wrapping_add(1);
+        state.message_count += 1;
         let chunk = self.chunk.get_or_insert(OpenChunk {
             first_log_time_ns: log_time_ns,
             record_bytes: 0,
