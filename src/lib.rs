@@ -10,7 +10,9 @@
 
 pub mod cli;
 pub mod config;
+pub mod msgs;
 pub mod physics;
+pub mod recording;
 pub mod report;
 pub mod ros;
 pub mod sensor;
