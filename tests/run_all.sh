@@ -7,18 +7,34 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 step() { printf '\n==> %s\n' "$*"; }
 
-step "system packages"
+step "system packages (Debian, pinned)"
+# rosidl, catkin_pkg and ament_xmllint validate our interface package (tests/peers); they are
+# Debian's, so the peer venv is made from Debian's python3 with its system site packages.
+debian_packages=(
+    iproute2 util-linux python3-venv
+    python3-rosidl=3.3.1-1 rosidl-tools=3.3.1-1 python3-empy=3.3.4-2
+    python3-catkin-pkg=0.5.2-5 python3-ament-xmllint=0.13.2-4
+)
 missing=()
-command -v ip >/dev/null || missing+=(iproute2)
-command -v unshare >/dev/null || missing+=(util-linux)
+for spec in "${debian_packages[@]}"; do
+    name=${spec%%=*}
+    want=${spec#*=}
+    have=$(dpkg-query -W -f='${Version}' "$name" 2>/dev/null || true)
+    if [ -z "$have" ] || { [ "$spec" != "$name" ] && [ "$have" != "$want" ]; }; then
+        missing+=("$spec")
+    fi
+done
 if [ "${#missing[@]}" -gt 0 ]; then
-    apt-get update -qq && apt-get install -y -qq "${missing[@]}"
+    echo "installing: ${missing[*]}"
+    apt-get update -qq
+    DEBIAN_FRONTEND=noninteractive apt-get install -y -qq --allow-downgrades "${missing[@]}"
 fi
 
 step "peer-test Python environment (pinned: tests/peers/requirements.txt)"
-if [ ! -x target/peer-venv/bin/python ]; then
+if [ ! -x target/peer-venv/bin/python ] || ! target/peer-venv/bin/python -c 'import rosidl_parser' 2>/dev/null; then
+    rm -rf target/peer-venv
     mkdir -p target
-    python3 -m venv target/peer-venv
+    /usr/bin/python3 -m venv --system-site-packages target/peer-venv
 fi
 target/peer-venv/bin/pip install -q --disable-pip-version-check -r tests/peers/requirements.txt
 

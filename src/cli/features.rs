@@ -162,9 +162,9 @@ pub fn run(args: &FeaturesArgs, out: &mut dyn Write) -> Result<(), FeaturesComma
     let mut windows: Vec<FeatureSet> = Vec::new();
     const CHUNK: usize = 4096;
     let flush = |extractor: &mut FeatureExtractor,
-                     samples: &mut Vec<f64>,
-                     angles: &mut Vec<f64>,
-                     windows: &mut Vec<FeatureSet>|
+                 samples: &mut Vec<f64>,
+                 angles: &mut Vec<f64>,
+                 windows: &mut Vec<FeatureSet>|
      -> Result<(), FeaturesCommandError> {
         extractor
             .push_with(samples, angles, |w| windows.push(w))
