@@ -6,16 +6,28 @@
 
 pub mod compliance;
 pub mod dynamics_params;
+pub mod inputs;
+pub mod integrator;
 pub mod involute;
+pub mod lumped_model;
 pub mod mesh_stiffness;
 pub mod params;
+pub mod simulator;
 pub mod stiffness_table;
+pub mod transition;
 
 pub use compliance::Quadrature;
 pub use dynamics_params::{DriverTorqueMode, DynamicsParams, FrictionModel};
+pub use inputs::{InputSchedule, Profile};
+pub use integrator::{SampleSpan, SplitStepRk4};
 pub use involute::{GearGeometry, PairGeometry};
+pub use lumped_model::{LumpedModel, MeshCoefficients, State};
 pub use mesh_stiffness::{MeshContact, MeshStiffness, PairStiffness, ToothStiffness};
 pub use params::{GearPairParams, GearSide, MaterialParams, RootModel, ToothCrack};
+pub use simulator::{
+    CrackShape, DynamicsSample, DynamicsSimulator, FastModeStatus, IntegratorMode, SimulationParams,
+};
+pub use transition::TransitionTable;
 
 /// Errors of the physics layer.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -36,6 +48,14 @@ pub enum PhysicsError {
     /// A crack specification is invalid.
     #[error("invalid crack: {0}")]
     InvalidCrack(String),
+    /// A run-time input (profile or setter value) is not acceptable.
+    #[error("input {field}: {reason}")]
+    InvalidInput {
+        /// The input's name.
+        field: &'static str,
+        /// Why.
+        reason: String,
+    },
     /// The crack would sever the tooth (the remaining ligament under the tip load vanishes).
     #[error(
         "crack depth {depth_m} m at {angle_deg} deg severs the tooth: the model needs depth < {limit_m:.6} m (remaining ligament under the tip load must stay positive)"

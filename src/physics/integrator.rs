@@ -1,0 +1,271 @@
+//! Classical RK4 with the steps split at the coefficient jumps (physics.md section 4).
+//!
+//! One output sample `[0, H]` (local time `tau`) is cut into `steps_per_sample` equal steps; a
+//! jump of the mesh coefficients (a pair enters or leaves contact, a pair passes the pitch point)
+//! becomes a node of its own, except that a regular node closer than `1e-4 h` to a jump is moved
+//! onto it. Coefficients at a step end that is a jump are the one-sided limit taken
+//! [`ONE_SIDED_OFFSET_S`] inside the smooth piece (an absolute offset: a relative one would drop
+//! below the ~1e-15 s rounding of the jump times). Within a sample the driver speed varies
+//! linearly from `speed_start_rad_s` to `speed_end_rad_s` and the torque forcing is constant, so
+//! the inputs change only at sample boundaries.
+
+use super::lumped_model::{LumpedModel, MeshCoefficients, STATE_LEN, State};
+
+/// Offset of the one-sided coefficient limits from a jump, in seconds.
+pub const ONE_SIDED_OFFSET_S: f64 = 1e-12;
+
+/// Regular nodes closer than this fraction of a step to a jump are moved onto it.
+pub const SNAP_FRACTION: f64 = 1e-4;
+
+/// One output sample interval as the integrator sees it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SampleSpan {
+    /// Mesh phase at the start (driver angle since the reference pair's entry), rad.
+    pub phase_rad: f64,
+    /// Driver speed at the start, rad/s (> 0).
+    pub speed_start_rad_s: f64,
+    /// Driver speed at the end, rad/s (> 0).
+    pub speed_end_rad_s: f64,
+    /// Length of the interval, s.
+    pub duration_s: f64,
+}
+
+impl SampleSpan {
+    /// A span at constant speed.
+    pub fn constant_speed(phase_rad: f64, speed_rad_s: f64, duration_s: f64) -> Self {
+        Self {
+            phase_rad,
+            speed_start_rad_s: speed_rad_s,
+            speed_end_rad_s: speed_rad_s,
+            duration_s,
+        }
+    }
+
+    #[inline]
+    fn acceleration_rad_s2(&self) -> f64 {
+        (self.speed_end_rad_s - self.speed_start_rad_s) / self.duration_s
+    }
+
+    /// Mesh phase at local time `tau_s`.
+    #[inline]
+    pub fn phase_at(&self, tau_s: f64) -> f64 {
+        self.phase_rad + tau_s * (self.speed_start_rad_s + 0.5 * self.acceleration_rad_s2() * tau_s)
+    }
+
+    /// Phase advance over the whole span (rad).
+    pub fn phase_advance_rad(&self) -> f64 {
+        0.5 * (self.speed_start_rad_s + self.speed_end_rad_s) * self.duration_s
+    }
+
+    /// Local time at which the phase reaches `phase_rad` (assumed within the span).
+    fn time_of_phase(&self, phase_rad: f64) -> f64 {
+        let advance = phase_rad - self.phase_rad;
+        let a = 0.5 * self.acceleration_rad_s2();
+        let b = self.speed_start_rad_s;
+        if a == 0.0 {
+            advance / b
+        } else {
+            // Stable root of a tau^2 + b tau - advance = 0 with b > 0.
+            2.0 * advance / (b + (b * b + 4.0 * a * advance).max(0.0).sqrt())
+        }
+    }
+}
+
+#[derive(Debug, Clone, Copy)]
+struct Node {
+    tau_s: f64,
+    jump: bool,
+}
+
+/// The split-step RK4 integrator (allocation-free after the first samples).
+#[derive(Debug, Clone)]
+pub struct SplitStepRk4 {
+    steps_per_sample: u32,
+    nodes: Vec<Node>,
+    jumps: Vec<f64>,
+}
+
+/// Coefficients of the three RK4 stage instants of one step.
+struct StepCoefficients {
+    length_s: f64,
+    start: MeshCoefficients,
+    middle: MeshCoefficients,
+    end: MeshCoefficients,
+}
+
+impl SplitStepRk4 {
+    /// An integrator with `steps_per_sample` regular steps per output sample (>= 1).
+    pub fn new(steps_per_sample: u32) -> Self {
+        Self {
+            steps_per_sample: steps_per_sample.max(1),
+            nodes: Vec::with_capacity(steps_per_sample as usize + 8),
+            jumps: Vec::with_capacity(8),
+        }
+    }
+
+    /// Regular steps per output sample.
+    pub fn steps_per_sample(&self) -> u32 {
+        self.steps_per_sample
+    }
+
+    /// Fills `self.nodes` for `span`.
+    fn plan(&mut self, model: &LumpedModel, span: &SampleSpan) {
+        let m = self.steps_per_sample as usize;
+        let h_s = span.duration_s / m as f64;
+        self.nodes.clear();
+        self.nodes.extend((0..=m).map(|j| Node {
+            tau_s: if j == m {
+                span.duration_s
+            } else {
+                j as f64 * h_s
+            },
+            jump: false,
+        }));
+        // Jump instants in the span (including ones that fall on its ends).
+        self.jumps.clear();
+        let cycle = model.mesh_angle_rad();
+        let end_phase = span.phase_rad + span.phase_advance_rad();
+        let slack = 4.0 * ONE_SIDED_OFFSET_S * span.speed_start_rad_s.max(span.speed_end_rad_s);
+        let first = ((span.phase_rad - slack) / cycle).floor() as i64;
+        let last = ((end_phase + slack) / cycle).floor() as i64;
+        for cycle_index in first..=last {
+            for &fraction in &model.jump_phases().fractions {
+                let angle = (cycle_index as f64 + fraction) * cycle;
+                if angle >= span.phase_rad - slack && angle <= end_phase + slack {
+                    self.jumps.push(span.time_of_phase(angle));
+                }
+            }
+        }
+        let boundary = 2.0 * ONE_SIDED_OFFSET_S;
+        for &tau in &self.jumps {
+            if tau < boundary {
+                self.nodes[0].jump = true;
+            } else if span.duration_s - tau < boundary {
+                self.nodes[m].jump = true;
+            } else {
+                let nearest = ((tau / h_s).round() as usize).min(m);
+                if nearest > 0
+                    && nearest < m
+                    && (self.nodes[nearest].tau_s - tau).abs() < SNAP_FRACTION * h_s
+                    && !self.nodes[nearest].jump
+                {
+                    self.nodes[nearest] = Node {
+                        tau_s: tau,
+                        jump: true,
+                    };
+                } else {
+                    self.nodes.push(Node {
+                        tau_s: tau,
+                        jump: true,
+                    });
+                }
+            }
+        }
+        if self.nodes.len() > m + 1 {
+            self.nodes.sort_by(|a, b| a.tau_s.total_cmp(&b.tau_s));
+        }
+    }
+
+    fn step_coefficients(
+        model: &LumpedModel,
+        span: &SampleSpan,
+        start: Node,
+        end: Node,
+    ) -> StepCoefficients {
+        let offset = |jump: bool| if jump { ONE_SIDED_OFFSET_S } else { 0.0 };
+        StepCoefficients {
+            length_s: end.tau_s - start.tau_s,
+            start: model.coefficients_at(span.phase_at(start.tau_s + offset(start.jump))),
+            middle: model.coefficients_at(span.phase_at(0.5 * (start.tau_s + end.tau_s))),
+            end: model.coefficients_at(span.phase_at(end.tau_s - offset(end.jump))),
+        }
+    }
+
+    #[inline]
+    fn rk4_step(model: &LumpedModel, c: &StepCoefficients, z: &mut State, forcing_mps2: f64) {
+        let h = c.length_s;
+        let k1 = model.derivative(&c.start, z, forcing_mps2);
+        let k2 = model.derivative(&c.middle, &axpy(z, 0.5 * h, &k1), forcing_mps2);
+        let k3 = model.derivative(&c.middle, &axpy(z, 0.5 * h, &k2), forcing_mps2);
+        let k4 = model.derivative(&c.end, &axpy(z, h, &k3), forcing_mps2);
+        for i in 0..STATE_LEN {
+            z[i] += h / 6.0 * (k1[i] + 2.0 * (k2[i] + k3[i]) + k4[i]);
+        }
+    }
+
+    /// Coefficients at the start of `span` (right-hand limit): those the output at the sample
+    /// instant uses.
+    pub fn start_coefficients(
+        &mut self,
+        model: &LumpedModel,
+        span: &SampleSpan,
+    ) -> MeshCoefficients {
+        self.plan(model, span);
+        let offset = if self.nodes[0].jump {
+            ONE_SIDED_OFFSET_S
+        } else {
+            0.0
+        };
+        model.coefficients_at(span.phase_at(offset))
+    }
+
+    /// Advances `state` over `span` with constant torque forcing `forcing_mps2` of `u''`.
+    /// Returns the coefficients at the start of the span (right-hand limit).
+    pub fn advance(
+        &mut self,
+        model: &LumpedModel,
+        span: &SampleSpan,
+        state: &mut State,
+        forcing_mps2: f64,
+    ) -> MeshCoefficients {
+        self.plan(model, span);
+        let mut first = None;
+        for i in 0..self.nodes.len() - 1 {
+            let c = Self::step_coefficients(model, span, self.nodes[i], self.nodes[i + 1]);
+            if first.is_none() {
+                first = Some(c.start);
+            }
+            Self::rk4_step(model, &c, state, forcing_mps2);
+        }
+        first.expect("a span has at least one step")
+    }
+
+    /// Applies the same steps as [`Self::advance`] to several columns at once, each with its own
+    /// forcing (used to build transition maps: the identity columns with forcing 0 and one
+    /// column with forcing 1). Returns the start coefficients and whether any stage saw a pair
+    /// with a cracked tooth.
+    pub fn advance_columns(
+        &mut self,
+        model: &LumpedModel,
+        span: &SampleSpan,
+        columns: &mut [State],
+        forcings_mps2: &[f64],
+    ) -> (MeshCoefficients, bool) {
+        self.plan(model, span);
+        let mut first = None;
+        let mut cracked = false;
+        let touches = |c: &MeshCoefficients| {
+            (0..c.pairs_in_contact as usize).any(|p| model.pair_has_cracked_tooth(c.pair_index[p]))
+        };
+        for i in 0..self.nodes.len() - 1 {
+            let c = Self::step_coefficients(model, span, self.nodes[i], self.nodes[i + 1]);
+            cracked |= touches(&c.start) || touches(&c.middle) || touches(&c.end);
+            if first.is_none() {
+                first = Some(c.start);
+            }
+            for (column, &forcing) in columns.iter_mut().zip(forcings_mps2) {
+                Self::rk4_step(model, &c, column, forcing);
+            }
+        }
+        (first.expect("a span has at least one step"), cracked)
+    }
+}
+
+#[inline(always)]
+fn axpy(z: &State, a: f64, k: &State) -> State {
+    let mut out = *z;
+    for i in 0..STATE_LEN {
+        out[i] += a * k[i];
+    }
+    out
+}

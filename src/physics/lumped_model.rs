@@ -1,0 +1,423 @@
+//! The lumped-parameter model of the gear pair (physics.md section 4, the corrected seed Eq. 17-18).
+//!
+//! Six degrees of freedom (x, y, theta of each gear) with the rigid-body rotation removed: the
+//! torsional coordinates enter only through `u = R_bp theta_p - R_bg theta_g`, so the state has
+//! ten entries, laid out as [`State`]:
+//!
+//! `[x_p, y_p, x_g, y_g, u, x_p', y_p', x_g', y_g', u']` (metres and metres per second;
+//! `p` = driver, `g` = driven; y along the line of action, x along the sliding direction).
+//!
+//! Mesh deflection `delta = y_p - y_g + u`, mesh force `F = k_m delta + c_m delta'` (positive in
+//! compression, no contact loss), and
+//!
+//! ```text
+//! m_p x_p'' + c_b x_p' + k_b x_p = -mu F Z          m_g x_g'' + c_b x_g' + k_b x_g = +mu F Z
+//! m_p y_p'' + c_b y_p' + k_b y_p = -F               m_g y_g'' + c_b y_g' + k_b y_g = +F
+//! u'' = R_bp (T_p - R_bp F + mu F Xp) / I_p - R_bg (R_bg F - T_g - mu F Xg) / I_g
+//! c_m = 2 xi sqrt(k_m I_p I_g / (I_p R_bg^2 + I_g R_bp^2))
+//! ```
+//!
+//! At a given mesh phase the model is linear in the state: `z' = A z + b`, where `A` depends on
+//! the mesh phase only through [`MeshCoefficients`] and `b` is the torque forcing, which is
+//! proportional to the load torque `T_g` (the driver torque is `T_p = ratio T_g`).
+
+use super::PhysicsError;
+use super::compliance::GaussRule;
+use super::compliance::Quadrature;
+use super::dynamics_params::{DriverTorqueMode, DynamicsParams, FrictionModel};
+use super::involute::{PairGeometry, tooth_of_pair};
+use super::mesh_stiffness::MeshStiffness;
+use super::params::{GearPairParams, GearSide, MaterialParams, ToothCrack};
+
+/// Number of state entries.
+pub const STATE_LEN: usize = 10;
+
+/// The model state (layout in the module docs).
+pub type State = [f64; STATE_LEN];
+
+/// Index of the driver x displacement in [`State`]; velocities follow at `+ VELOCITY`.
+pub const DRIVER_X: usize = 0;
+/// Index of the driver y displacement.
+pub const DRIVER_Y: usize = 1;
+/// Index of the driven x displacement.
+pub const DRIVEN_X: usize = 2;
+/// Index of the driven y displacement.
+pub const DRIVEN_Y: usize = 3;
+/// Index of the relative rotation `u = R_bp theta_p - R_bg theta_g` (m).
+pub const RELATIVE_ROTATION: usize = 4;
+/// Offset from a displacement index to its velocity index.
+pub const VELOCITY: usize = 5;
+
+/// Mesh deflection `delta = y_p - y_g + u` of a state.
+#[inline]
+pub fn mesh_deflection_m(state: &State) -> f64 {
+    state[DRIVER_Y] - state[DRIVEN_Y] + state[RELATIVE_ROTATION]
+}
+
+/// Mesh deflection rate `delta'` of a state.
+#[inline]
+pub fn mesh_deflection_rate_mps(state: &State) -> f64 {
+    state[DRIVER_Y + VELOCITY] - state[DRIVEN_Y + VELOCITY] + state[RELATIVE_ROTATION + VELOCITY]
+}
+
+/// The phase-dependent coefficients of the model at one instant.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct MeshCoefficients {
+    /// Mesh stiffness k_m (N/m).
+    pub stiffness_n_per_m: f64,
+    /// Mesh damping c_m (N s/m).
+    pub damping_n_s_per_m: f64,
+    /// Acceleration of each displacement coordinate per newton of mesh force, in
+    /// [`State`] order `[x_p, y_p, x_g, y_g, u]` (friction included), 1/kg.
+    pub force_gain_per_kg: [f64; 5],
+    /// Pairs in contact (1 or 2).
+    pub pairs_in_contact: u8,
+    /// Pair indices in contact (entry 0 the newest), in the frame of the mesh-phase argument.
+    pub pair_index: [i64; 2],
+}
+
+/// Which part of a mesh cycle the coefficients jump at, as fractions of one mesh cycle.
+#[derive(Debug, Clone, PartialEq)]
+pub struct JumpPhases {
+    /// Sorted fractions in [0, 1): pair entry (0), pair exit (eps - 1) and, with friction, the
+    /// pitch-point passage.
+    pub fractions: Vec<f64>,
+}
+
+/// Mean friction moments over one period, load-share weighted (physics.md section 4).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct MeanFriction {
+    /// <Z>, dimensionless.
+    pub direction: f64,
+    /// <Xp>, m.
+    pub driver_arm_m: f64,
+    /// <Xg>, m.
+    pub driven_arm_m: f64,
+}
+
+/// The lumped-parameter model: constant parameters plus the mesh-stiffness engine.
+#[derive(Debug, Clone)]
+pub struct LumpedModel {
+    mesh: MeshStiffness,
+    params: DynamicsParams,
+    driver_base_radius_m: f64,
+    driven_base_radius_m: f64,
+    line_of_action_m: f64,
+    pitch_point_m: f64,
+    mesh_angle_rad: f64,
+    reference_angle_rad: f64,
+    damping_factor: f64,
+    mean_friction: MeanFriction,
+    driver_torque_ratio: f64,
+    mean_force_per_load_n_per_nm: f64,
+    mean_stiffness_n_per_m: f64,
+    jumps: JumpPhases,
+}
+
+impl LumpedModel {
+    /// Builds the model of a gear pair with `cracks` (may be empty).
+    pub fn new(
+        gears: &GearPairParams,
+        material: &MaterialParams,
+        cracks: &[ToothCrack],
+        dynamics: &DynamicsParams,
+    ) -> Result<Self, PhysicsError> {
+        let mesh = MeshStiffness::new(gears, material, cracks, Quadrature::default())?;
+        Self::from_mesh(mesh, dynamics)
+    }
+
+    /// Builds the model around an existing stiffness engine.
+    pub fn from_mesh(mesh: MeshStiffness, dynamics: &DynamicsParams) -> Result<Self, PhysicsError> {
+        dynamics.validate()?;
+        let g: &PairGeometry = mesh.geometry();
+        let (ip, ig) = (dynamics.driver_inertia_kg_m2, dynamics.driven_inertia_kg_m2);
+        let (rp, rg) = (g.driver.base_radius_m, g.driven.base_radius_m);
+        let mut fractions = vec![0.0, g.contact_ratio - 1.0];
+        let pitch = g.pitch_point_phase();
+        match dynamics.friction_model {
+            FrictionModel::PerPair => fractions.push(pitch.rem_euclid(1.0)),
+            FrictionModel::Lumped if pitch < 1.0 => fractions.push(pitch),
+            _ => {}
+        }
+        fractions.sort_by(f64::total_cmp);
+        fractions.dedup();
+        let mut model = Self {
+            driver_base_radius_m: rp,
+            driven_base_radius_m: rg,
+            line_of_action_m: g.line_of_action_m,
+            pitch_point_m: g.pitch_point_m,
+            mesh_angle_rad: g.mesh_angle_rad(),
+            reference_angle_rad: 0.0,
+            damping_factor: 2.0
+                * dynamics.mesh_damping_ratio
+                * (ip * ig / (ip * rg * rg + ig * rp * rp)).sqrt(),
+            mean_friction: MeanFriction {
+                direction: 0.0,
+                driver_arm_m: 0.0,
+                driven_arm_m: 0.0,
+            },
+            driver_torque_ratio: rp / rg,
+            mean_force_per_load_n_per_nm: 1.0 / rg,
+            mean_stiffness_n_per_m: 0.0,
+            jumps: JumpPhases { fractions },
+            params: dynamics.clone(),
+            mesh,
+        };
+        model.refresh_means();
+        Ok(model)
+    }
+
+    /// Replaces the cracks (the crack grows while the gearbox runs). The torque ratio and the
+    /// mean stiffness follow; on error nothing changes.
+    pub fn set_cracks(&mut self, cracks: &[ToothCrack]) -> Result<(), PhysicsError> {
+        self.mesh.set_cracks(cracks)?;
+        self.refresh_means();
+        Ok(())
+    }
+
+    fn refresh_means(&mut self) {
+        self.reference_angle_rad = self.mesh.reference_pair_index() as f64 * self.mesh_angle_rad;
+        self.mean_stiffness_n_per_m = self.mesh.mean_stiffness_n_per_m();
+        self.mean_friction = self.compute_mean_friction();
+        let mu = self.params.friction_coefficient;
+        let (rp, rg) = (self.driver_base_radius_m, self.driven_base_radius_m);
+        match self.params.driver_torque_mode {
+            DriverTorqueMode::Balanced => {
+                let force = 1.0 / (rg - mu * self.mean_friction.driven_arm_m);
+                self.mean_force_per_load_n_per_nm = force;
+                self.driver_torque_ratio = force * (rp - mu * self.mean_friction.driver_arm_m);
+            }
+            DriverTorqueMode::Ideal => {
+                self.driver_torque_ratio = rp / rg;
+                self.mean_force_per_load_n_per_nm = 1.0 / rg;
+            }
+        }
+    }
+
+    /// Time (= angle) average of the friction moments over one period, by Gauss-Legendre on
+    /// every smooth piece of every mesh cycle.
+    fn compute_mean_friction(&self) -> MeanFriction {
+        let rule = GaussRule::new(12);
+        let cycles = self.mesh.period_mesh_cycles();
+        let mut edges = self.jumps.fractions.clone();
+        edges.push(1.0);
+        let mut sums = [0.0; 3];
+        for cycle in 0..cycles {
+            for piece in edges.windows(2) {
+                let a = (cycle as f64 + piece[0]) * self.mesh_angle_rad;
+                let b = (cycle as f64 + piece[1]) * self.mesh_angle_rad;
+                for (k, sum) in sums.iter_mut().enumerate() {
+                    *sum += rule.integrate(a, b, |phase| {
+                        let f = self.friction_moments(self.reference_angle_rad + phase);
+                        [f.0, f.1, f.2][k]
+                    });
+                }
+            }
+        }
+        let period = cycles as f64 * self.mesh_angle_rad;
+        MeanFriction {
+            direction: sums[0] / period,
+            driver_arm_m: sums[1] / period,
+            driven_arm_m: sums[2] / period,
+        }
+    }
+
+    /// (Z, Xp, Xg) at driver angle `contact_angle_rad` (pair 0 enters at 0); right-hand limits.
+    fn friction_moments(&self, contact_angle_rad: f64) -> (f64, f64, f64) {
+        let contact = self.mesh.contact_at(contact_angle_rad);
+        self.friction_of(&contact)
+    }
+
+    fn friction_of(&self, contact: &super::mesh_stiffness::MeshContact) -> (f64, f64, f64) {
+        let sign = |s: f64| if s < self.pitch_point_m { 1.0 } else { -1.0 };
+        let l = self.line_of_action_m;
+        match self.params.friction_model {
+            FrictionModel::None => (0.0, 0.0, 0.0),
+            FrictionModel::Lumped => {
+                let s = contact.position_m[0];
+                let z = sign(s);
+                (z, z * s, z * (l - s))
+            }
+            FrictionModel::PerPair => {
+                let mut out = (0.0, 0.0, 0.0);
+                for i in 0..contact.count {
+                    let s = contact.position_m[i];
+                    let w = sign(s) * contact.pair_stiffness_n_per_m[i] / contact.stiffness_n_per_m;
+                    out.0 += w;
+                    out.1 += w * s;
+                    out.2 += w * (l - s);
+                }
+                out
+            }
+        }
+    }
+
+    /// The coefficients at mesh phase `phase_rad`: the driver angle since the reference (cracked)
+    /// tooth's pair entered contact. Right-hand limits at the jumps.
+    pub fn coefficients_at(&self, phase_rad: f64) -> MeshCoefficients {
+        let contact = self.mesh.contact_at(self.reference_angle_rad + phase_rad);
+        let (z, xp, xg) = self.friction_of(&contact);
+        let p = &self.params;
+        let mu = p.friction_coefficient;
+        let (rp, rg) = (self.driver_base_radius_m, self.driven_base_radius_m);
+        let (ip, ig) = (p.driver_inertia_kg_m2, p.driven_inertia_kg_m2);
+        let k = contact.stiffness_n_per_m;
+        MeshCoefficients {
+            stiffness_n_per_m: k,
+            damping_n_s_per_m: self.damping_factor * k.sqrt(),
+            force_gain_per_kg: [
+                -mu * z / p.driver_mass_kg,
+                -1.0 / p.driver_mass_kg,
+                mu * z / p.driven_mass_kg,
+                1.0 / p.driven_mass_kg,
+                -(rp * rp / ip + rg * rg / ig) + mu * (rp * xp / ip + rg * xg / ig),
+            ],
+            pairs_in_contact: contact.count as u8,
+            pair_index: [
+                contact.pair_index[0] - self.mesh.reference_pair_index(),
+                contact.pair_index[1] - self.mesh.reference_pair_index(),
+            ],
+        }
+    }
+
+    /// `z' = A z + b` for coefficients `c`, with `forcing_mps2` the torque forcing of `u''`
+    /// ([`Self::torque_forcing_mps2`]).
+    #[inline(always)]
+    pub fn derivative(&self, c: &MeshCoefficients, z: &State, forcing_mps2: f64) -> State {
+        let force = c.stiffness_n_per_m * mesh_deflection_m(z)
+            + c.damping_n_s_per_m * mesh_deflection_rate_mps(z);
+        let p = &self.params;
+        let kb = p.bearing_stiffness_n_per_m;
+        let cb = p.bearing_damping_n_s_per_m;
+        let inv_mp = 1.0 / p.driver_mass_kg;
+        let inv_mg = 1.0 / p.driven_mass_kg;
+        let g = &c.force_gain_per_kg;
+        [
+            z[5],
+            z[6],
+            z[7],
+            z[8],
+            z[9],
+            -(kb * z[0] + cb * z[5]) * inv_mp + g[0] * force,
+            -(kb * z[1] + cb * z[6]) * inv_mp + g[1] * force,
+            -(kb * z[2] + cb * z[7]) * inv_mg + g[2] * force,
+            -(kb * z[3] + cb * z[8]) * inv_mg + g[3] * force,
+            g[4] * force + forcing_mps2,
+        ]
+    }
+
+    /// Mesh force `F = k_m delta + c_m delta'` (N).
+    #[inline]
+    pub fn mesh_force_n(c: &MeshCoefficients, z: &State) -> f64 {
+        c.stiffness_n_per_m * mesh_deflection_m(z)
+            + c.damping_n_s_per_m * mesh_deflection_rate_mps(z)
+    }
+
+    /// The constant part of `u''` per newton metre of load torque:
+    /// `R_bp ratio / I_p + R_bg / I_g` (1/(kg m)).
+    pub fn forcing_per_load_mps2_per_nm(&self) -> f64 {
+        let p = &self.params;
+        self.driver_base_radius_m * self.driver_torque_ratio / p.driver_inertia_kg_m2
+            + self.driven_base_radius_m / p.driven_inertia_kg_m2
+    }
+
+    /// The torque forcing of `u''` at load torque `load_torque_nm` (m/s^2).
+    pub fn torque_forcing_mps2(&self, load_torque_nm: f64) -> f64 {
+        load_torque_nm * self.forcing_per_load_mps2_per_nm()
+    }
+
+    /// Driver torque T_p for load torque T_g (balanced or ideal, see [`DriverTorqueMode`]).
+    pub fn driver_torque_nm(&self, load_torque_nm: f64) -> f64 {
+        self.driver_torque_ratio * load_torque_nm
+    }
+
+    /// The mean mesh force F_bar for load torque T_g (N).
+    pub fn mean_mesh_force_n(&self, load_torque_nm: f64) -> f64 {
+        self.mean_force_per_load_n_per_nm * load_torque_nm
+    }
+
+    /// The mean mesh stiffness over one period (N/m).
+    pub fn mean_stiffness_n_per_m(&self) -> f64 {
+        self.mean_stiffness_n_per_m
+    }
+
+    /// The load-share weighted mean friction moments.
+    pub fn mean_friction(&self) -> MeanFriction {
+        self.mean_friction
+    }
+
+    /// Static deflection under the mean mesh force with the mean stiffness and mean friction
+    /// (the initial state, physics.md section 4).
+    pub fn static_state(&self, load_torque_nm: f64) -> State {
+        let force = self.mean_mesh_force_n(load_torque_nm);
+        let kb = self.params.bearing_stiffness_n_per_m;
+        let friction = self.params.friction_coefficient * force * self.mean_friction.direction;
+        let deflection = force / self.mean_stiffness_n_per_m;
+        let y_p = -force / kb;
+        let y_g = force / kb;
+        let mut z = [0.0; STATE_LEN];
+        z[DRIVER_X] = -friction / kb;
+        z[DRIVER_Y] = y_p;
+        z[DRIVEN_X] = friction / kb;
+        z[DRIVEN_Y] = y_g;
+        z[RELATIVE_ROTATION] = deflection - y_p + y_g;
+        z
+    }
+
+    /// Where in a mesh cycle the coefficients jump.
+    pub fn jump_phases(&self) -> &JumpPhases {
+        &self.jumps
+    }
+
+    /// Driver angle of one mesh cycle, 2 pi / z1 (rad).
+    pub fn mesh_angle_rad(&self) -> f64 {
+        self.mesh_angle_rad
+    }
+
+    /// Mesh cycles after which the coefficients repeat (one revolution of the cracked gear).
+    pub fn period_mesh_cycles(&self) -> u64 {
+        self.mesh.period_mesh_cycles()
+    }
+
+    /// Driver angle of one period (rad).
+    pub fn period_angle_rad(&self) -> f64 {
+        self.period_mesh_cycles() as f64 * self.mesh_angle_rad
+    }
+
+    /// The stiffness engine.
+    pub fn mesh(&self) -> &MeshStiffness {
+        &self.mesh
+    }
+
+    /// The dynamic parameters.
+    pub fn params(&self) -> &DynamicsParams {
+        &self.params
+    }
+
+    /// Teeth of (driver, driven).
+    pub fn teeth(&self) -> (u32, u32) {
+        let g = self.mesh.geometry();
+        (g.driver.teeth, g.driven.teeth)
+    }
+
+    /// Driver and driven tooth of pair `pair_index` (in the phase frame of [`Self::coefficients_at`]).
+    pub fn teeth_of_pair(&self, pair_index: i64) -> (u32, u32) {
+        let (z1, z2) = self.teeth();
+        let j = pair_index + self.mesh.reference_pair_index();
+        (tooth_of_pair(j, z1), tooth_of_pair(j, z2))
+    }
+
+    /// True when pair `pair_index` (phase frame) contains a cracked tooth (any depth).
+    pub fn pair_has_cracked_tooth(&self, pair_index: i64) -> bool {
+        let (driver, driven) = self.teeth_of_pair(pair_index);
+        self.mesh.cracks().any(|c| match c.gear {
+            GearSide::Driver => c.tooth == driver,
+            GearSide::Driven => c.tooth == driven,
+        })
+    }
+
+    /// Base radii (driver, driven) in m.
+    pub fn base_radii_m(&self) -> (f64, f64) {
+        (self.driver_base_radius_m, self.driven_base_radius_m)
+    }
+}

@@ -1,0 +1,634 @@
+//! The dynamics run: the lumped model driven by an input schedule, one output sample at a time.
+//!
+//! Time `t = 0` is the first output sample; the run starts `settling_time_s` earlier from the
+//! static deflection and those samples are not output. The mesh phase (driver angle since the
+//! cracked tooth's pair entered contact) is `Omega (t - mesh_phase_s)` at constant speed, so a
+//! pair enters at `t = mesh_phase_s + j T_mesh` (half a sample after an output instant by
+//! default, so that no jump falls on an output sample). Inputs (torque, crack depth, speed) are
+//! read at sample boundaries; a setter takes effect at the next sample boundary and replaces
+//! the schedule of that input by the constant it sets. Memory is flat: nothing grows with the
+//! length of a run.
+
+use super::PhysicsError;
+use super::inputs::{InputSchedule, Profile};
+use super::integrator::{SampleSpan, SplitStepRk4};
+use super::lumped_model::{
+    DRIVEN_X, DRIVEN_Y, DRIVER_X, DRIVER_Y, LumpedModel, MeshCoefficients, RELATIVE_ROTATION,
+    STATE_LEN, State, VELOCITY, mesh_deflection_m,
+};
+use super::params::ToothCrack;
+use super::transition::TransitionTable;
+
+/// Which integrator produces the samples.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum IntegratorMode {
+    /// Precomputed per-sample transition maps at constant speed (the split-step RK4 applied to
+    /// the identity), general split-step RK4 while the speed changes or when a period does not
+    /// hold a whole number of samples (default).
+    Fast,
+    /// The split-step RK4 run live on every sample.
+    Reference,
+}
+
+impl IntegratorMode {
+    /// The name used in parameters and flags.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            IntegratorMode::Fast => "fast",
+            IntegratorMode::Reference => "reference",
+        }
+    }
+
+    /// Parses `fast` or `reference`.
+    pub fn parse(text: &str) -> Option<Self> {
+        match text {
+            "fast" => Some(IntegratorMode::Fast),
+            "reference" => Some(IntegratorMode::Reference),
+            _ => None,
+        }
+    }
+}
+
+/// Settings of a dynamics run.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct SimulationParams {
+    /// Output sample rate in Hz (default: 20000). A sensor model that wants acceleration on a
+    /// finer grid asks for that rate here (e.g. 320000 with `oversampling` 1: the same step).
+    pub sample_rate_hz: f64,
+    /// Simulated time before the first output sample, dropped from the outputs, in s
+    /// (default: 0.2; transients decay in about 10 ms).
+    pub settling_time_s: f64,
+    /// Time after an output instant at which the cracked tooth's pair enters contact, in s
+    /// (default: 25e-6, half a 20 kHz sample).
+    pub mesh_phase_s: f64,
+    /// Integrator (default: fast).
+    pub integrator: IntegratorMode,
+    /// RK4 steps per output sample: the step is `1 / (sample_rate_hz * oversampling)`
+    /// (default: 16, i.e. h = 1/320 kHz at 20 kHz).
+    pub oversampling: u32,
+    /// A scheduled crack depth is applied once it differs from the depth in effect by at least
+    /// this much, in m (default: 1e-6; each application rebuilds the cracked tooth's tables).
+    pub crack_depth_resolution_m: f64,
+}
+
+impl Default for SimulationParams {
+    fn default() -> Self {
+        Self {
+            sample_rate_hz: 20_000.0,
+            settling_time_s: 0.2,
+            mesh_phase_s: 25e-6,
+            integrator: IntegratorMode::Fast,
+            oversampling: 16,
+            crack_depth_resolution_m: 1e-6,
+        }
+    }
+}
+
+impl SimulationParams {
+    /// Checks ranges.
+    pub fn validate(&self) -> Result<(), PhysicsError> {
+        let checks: [(&'static str, f64, f64, f64, &'static str); 4] = [
+            (
+                "sample_rate_hz",
+                self.sample_rate_hz,
+                100.0,
+                1e8,
+                "100..1e8 Hz",
+            ),
+            (
+                "settling_time_s",
+                self.settling_time_s,
+                0.0,
+                1e4,
+                "0..1e4 s",
+            ),
+            ("mesh_phase_s", self.mesh_phase_s, -1e3, 1e3, "-1e3..1e3 s"),
+            (
+                "crack_depth_resolution_m",
+                self.crack_depth_resolution_m,
+                0.0,
+                1e-3,
+                "0..1e-3 m",
+            ),
+        ];
+        for (field, value, min, max, expected) in checks {
+            if !(value.is_finite() && value >= min && value <= max) {
+                return Err(PhysicsError::OutOfRange {
+                    field,
+                    value,
+                    expected,
+                });
+            }
+        }
+        if !(1..=4096).contains(&self.oversampling) {
+            return Err(PhysicsError::OutOfRange {
+                field: "oversampling",
+                value: f64::from(self.oversampling),
+                expected: "1..=4096 steps per sample",
+            });
+        }
+        Ok(())
+    }
+
+    /// Output sample period (s).
+    pub fn sample_period_s(&self) -> f64 {
+        1.0 / self.sample_rate_hz
+    }
+}
+
+/// One output sample. Displacements in m, velocities in m/s, accelerations in m/s^2 (x along
+/// the sliding direction, y along the line of action; `u = R_bp theta_p - R_bg theta_g`).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct DynamicsSample {
+    /// Time since the first output sample, s.
+    pub time_s: f64,
+    /// Driver (x, y) displacement.
+    pub driver_displacement_m: [f64; 2],
+    /// Driven (x, y) displacement.
+    pub driven_displacement_m: [f64; 2],
+    /// Driver (x, y) velocity.
+    pub driver_velocity_mps: [f64; 2],
+    /// Driven (x, y) velocity.
+    pub driven_velocity_mps: [f64; 2],
+    /// Driver (x, y) acceleration.
+    pub driver_accel_mps2: [f64; 2],
+    /// Driven (x, y) acceleration.
+    pub driven_accel_mps2: [f64; 2],
+    /// Relative rotation u, its rate and acceleration.
+    pub relative_rotation_m: [f64; 3],
+    /// Mesh deflection delta (m).
+    pub mesh_deflection_m: f64,
+    /// Mesh force F (N).
+    pub mesh_force_n: f64,
+    /// Mesh stiffness k_m (N/m).
+    pub mesh_stiffness_n_per_m: f64,
+    /// Nominal (tachometer) driver angle, unwrapped, from the cracked pair's entry (rad).
+    pub driver_angle_rad: f64,
+    /// Nominal driven angle, `driver_angle_rad z1 / z2` (rad).
+    pub driven_angle_rad: f64,
+    /// Driver speed (rad/s).
+    pub driver_speed_rad_s: f64,
+    /// Pairs in contact (1 or 2).
+    pub pairs_in_contact: u8,
+    /// (driver tooth, driven tooth) of the newest pair in contact.
+    pub newest_pair_teeth: (u32, u32),
+    /// (driver tooth, driven tooth) of the older pair (meaningful when 2 pairs are in contact).
+    pub older_pair_teeth: (u32, u32),
+    /// Whether a cracked tooth is in contact.
+    pub cracked_pair_in_contact: bool,
+    /// Crack depth in effect (m).
+    pub crack_depth_m: f64,
+    /// Load torque on the driven gear (N m).
+    pub load_torque_nm: f64,
+}
+
+/// The shape of the primary crack; its depth is an input.
+#[derive(Debug, Clone, PartialEq)]
+pub struct CrackShape {
+    /// The crack as configured; `depth_profile_m` holds the relative depths (max 1) of its
+    /// face-width strips.
+    pub template: ToothCrack,
+    /// Further cracks with fixed depths.
+    pub others: Vec<ToothCrack>,
+}
+
+impl CrackShape {
+    /// The cracks at primary depth `depth_m`.
+    pub fn cracks_at(&self, depth_m: f64) -> Vec<ToothCrack> {
+        let mut primary = self.template.clone();
+        primary.depth_profile_m = primary
+            .depth_profile_m
+            .iter()
+            .map(|r| r * depth_m)
+            .collect();
+        let mut cracks = vec![primary];
+        cracks.extend(self.others.iter().cloned());
+        cracks
+    }
+}
+
+/// Counters of work that is not per-sample.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct SimulatorStats {
+    /// Full table builds.
+    pub table_builds: u64,
+    /// Crack applications.
+    pub crack_updates: u64,
+    /// Maps rebuilt after crack changes.
+    pub maps_rebuilt: u64,
+    /// Samples produced by the general RK4 in fast mode (speed changing or no table).
+    pub fallback_samples: u64,
+}
+
+/// Why the fast mode cannot use a table, if it cannot.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum FastModeStatus {
+    /// The table is in use.
+    Table,
+    /// The speed is changing (general RK4).
+    SpeedChanging,
+    /// A period does not hold a whole number of samples at this speed (general RK4).
+    NonIntegerPeriod,
+    /// Reference mode.
+    NotFast,
+}
+
+/// The dynamics run.
+#[derive(Debug, Clone)]
+pub struct DynamicsSimulator {
+    model: LumpedModel,
+    settings: SimulationParams,
+    schedule: InputSchedule,
+    crack_shape: CrackShape,
+    integrator: SplitStepRk4,
+    table: Option<TransitionTable>,
+    table_index: usize,
+    state: State,
+    /// Global sample index; 0 is the first output sample.
+    sample_index: i64,
+    /// Mesh phase at the current sample, reduced to [0, period).
+    phase_rad: f64,
+    /// Whole periods in the reduced phase.
+    periods: i64,
+    load_torque_nm: f64,
+    crack_depth_m: f64,
+    speed_rad_s: f64,
+    next_speed_rad_s: f64,
+    forcing_mps2: f64,
+    /// Inputs are re-read at samples >= this index.
+    inputs_fixed_until: i64,
+    torque_override: Option<f64>,
+    crack_override: Option<f64>,
+    speed_override: Option<f64>,
+    stats: SimulatorStats,
+    status: FastModeStatus,
+}
+
+fn rpm_to_rad_s(rpm: f64) -> f64 {
+    rpm * std::f64::consts::TAU / 60.0
+}
+
+impl DynamicsSimulator {
+    /// Sets up a run: model with the schedule's initial crack, static deflection, fast-mode
+    /// table (if any). Call [`Self::settle`] before taking samples (or take them during settling
+    /// with [`Self::next_sample`], which starts at the first settling sample).
+    pub fn new(
+        mut model: LumpedModel,
+        settings: SimulationParams,
+        schedule: InputSchedule,
+        crack_shape: CrackShape,
+    ) -> Result<Self, PhysicsError> {
+        settings.validate()?;
+        schedule.validate()?;
+        let h = settings.sample_period_s();
+        let settling_samples = (settings.settling_time_s / h).round() as i64;
+        let start = -settling_samples;
+        let t_start = start as f64 * h;
+        let crack_depth_m = schedule.crack_depth_m.value_at(t_start);
+        model.set_cracks(&crack_shape.cracks_at(crack_depth_m))?;
+        let load = schedule.load_torque_nm.value_at(t_start);
+        let speed = rpm_to_rad_s(schedule.driver_speed_rpm.value_at(t_start));
+        let period = model.period_angle_rad();
+        let phase = (speed * (t_start - settings.mesh_phase_s)).rem_euclid(period);
+        let periods = ((speed * (t_start - settings.mesh_phase_s)) / period).floor() as i64;
+        let state = model.static_state(load);
+        let mut sim = Self {
+            integrator: SplitStepRk4::new(settings.oversampling),
+            table: None,
+            table_index: 0,
+            state,
+            sample_index: start,
+            phase_rad: phase,
+            periods,
+            load_torque_nm: load,
+            crack_depth_m,
+            speed_rad_s: speed,
+            next_speed_rad_s: speed,
+            forcing_mps2: model.torque_forcing_mps2(load),
+            inputs_fixed_until: start,
+            torque_override: None,
+            crack_override: None,
+            speed_override: None,
+            stats: SimulatorStats::default(),
+            status: FastModeStatus::NotFast,
+            model,
+            settings,
+            schedule,
+            crack_shape,
+        };
+        sim.read_inputs()?;
+        Ok(sim)
+    }
+
+    /// Runs the settling samples (no output).
+    pub fn settle(&mut self) -> Result<(), PhysicsError> {
+        while self.sample_index < 0 {
+            self.next_sample()?;
+        }
+        Ok(())
+    }
+
+    fn time_of(&self, index: i64) -> f64 {
+        index as f64 * self.settings.sample_period_s()
+    }
+
+    /// Reads the inputs for the sample starting now; rebuilds what they change.
+    fn read_inputs(&mut self) -> Result<(), PhysicsError> {
+        let t = self.time_of(self.sample_index);
+        let t_next = self.time_of(self.sample_index + 1);
+        let torque = self
+            .torque_override
+            .unwrap_or_else(|| self.schedule.load_torque_nm.value_at(t));
+        let depth = self
+            .crack_override
+            .unwrap_or_else(|| self.schedule.crack_depth_m.value_at(t));
+        let (speed, next_speed) = match self.speed_override {
+            Some(s) => (s, s),
+            None => (
+                rpm_to_rad_s(self.schedule.driver_speed_rpm.value_at(t)),
+                rpm_to_rad_s(self.schedule.driver_speed_rpm.value_at(t_next)),
+            ),
+        };
+        let resolution = self.settings.crack_depth_resolution_m;
+        if depth != self.crack_depth_m
+            && ((depth - self.crack_depth_m).abs() >= resolution || self.crack_override.is_some())
+        {
+            self.apply_crack(depth)?;
+        }
+        self.load_torque_nm = torque;
+        self.forcing_mps2 = self.model.torque_forcing_mps2(torque);
+        self.speed_rad_s = speed;
+        self.next_speed_rad_s = next_speed;
+        self.update_table();
+        // Until when nothing changes: the earliest change of any scheduled input.
+        let until = |p: &Profile, overridden: bool| {
+            if overridden {
+                f64::INFINITY
+            } else {
+                p.constant_until_s(t_next)
+            }
+        };
+        let horizon = until(
+            &self.schedule.load_torque_nm,
+            self.torque_override.is_some(),
+        )
+        .min(until(
+            &self.schedule.crack_depth_m,
+            self.crack_override.is_some(),
+        ))
+        .min(until(
+            &self.schedule.driver_speed_rpm,
+            self.speed_override.is_some(),
+        ));
+        let h = self.settings.sample_period_s();
+        // Sample n reads its inputs at t_n (and the speed at t_{n+1}): unchanged while
+        // t_{n+1} <= horizon.
+        self.inputs_fixed_until = if horizon.is_infinite() {
+            i64::MAX
+        } else {
+            ((horizon / h).floor() as i64).max(self.sample_index + 1)
+        };
+        Ok(())
+    }
+
+    fn apply_crack(&mut self, depth_m: f64) -> Result<(), PhysicsError> {
+        self.model
+            .set_cracks(&self.crack_shape.cracks_at(depth_m))?;
+        self.crack_depth_m = depth_m;
+        self.stats.crack_updates += 1;
+        if let Some(table) = &mut self.table {
+            self.stats.maps_rebuilt +=
+                table.rebuild_cracked(&self.model, &mut self.integrator) as u64;
+        }
+        Ok(())
+    }
+
+    fn update_table(&mut self) {
+        if self.settings.integrator != IntegratorMode::Fast {
+            self.status = FastModeStatus::NotFast;
+            return;
+        }
+        if self.speed_rad_s != self.next_speed_rad_s {
+            self.table = None;
+            self.status = FastModeStatus::SpeedChanging;
+            return;
+        }
+        let h = self.settings.sample_period_s();
+        if let Some(table) = &self.table
+            && table.speed_rad_s() == self.speed_rad_s
+        {
+            self.status = FastModeStatus::Table;
+            return;
+        }
+        self.table = TransitionTable::build(
+            &self.model,
+            &mut self.integrator,
+            self.speed_rad_s,
+            h,
+            self.phase_rad,
+        );
+        self.table_index = 0;
+        self.status = if self.table.is_some() {
+            self.stats.table_builds += 1;
+            FastModeStatus::Table
+        } else {
+            FastModeStatus::NonIntegerPeriod
+        };
+    }
+
+    /// Produces the sample at the current instant and advances to the next.
+    pub fn next_sample(&mut self) -> Result<DynamicsSample, PhysicsError> {
+        if self.sample_index >= self.inputs_fixed_until {
+            self.read_inputs()?;
+        }
+        let z = self.state;
+        let (phase, periods) = (self.phase_rad, self.periods);
+        let coefficients = match (&self.table, self.status) {
+            (Some(table), FastModeStatus::Table) => {
+                let c = table.map(self.table_index).coefficients;
+                table.step(self.table_index, &mut self.state, self.forcing_mps2);
+                self.table_index += 1;
+                if self.table_index == table.len() {
+                    self.table_index = 0;
+                    self.periods += 1;
+                }
+                self.phase_rad = table.phase_of(self.table_index);
+                c
+            }
+            _ => {
+                let span = SampleSpan {
+                    phase_rad: self.phase_rad,
+                    speed_start_rad_s: self.speed_rad_s,
+                    speed_end_rad_s: self.next_speed_rad_s,
+                    duration_s: self.settings.sample_period_s(),
+                };
+                if self.settings.integrator == IntegratorMode::Fast {
+                    self.stats.fallback_samples += 1;
+                }
+                let c =
+                    self.integrator
+                        .advance(&self.model, &span, &mut self.state, self.forcing_mps2);
+                let period = self.model.period_angle_rad();
+                let next = span.phase_rad + span.phase_advance_rad();
+                if next >= period {
+                    self.periods += (next / period).floor() as i64;
+                    self.phase_rad = next.rem_euclid(period);
+                } else {
+                    self.phase_rad = next;
+                }
+                c
+            }
+        };
+        let sample = self.output(&z, &coefficients, self.sample_index, phase, periods);
+        self.sample_index += 1;
+        Ok(sample)
+    }
+
+    fn output(
+        &self,
+        z: &State,
+        c: &MeshCoefficients,
+        index: i64,
+        phase: f64,
+        periods: i64,
+    ) -> DynamicsSample {
+        let a = self.model.derivative(c, z, self.forcing_mps2);
+        let (z1, z2) = self.model.teeth();
+        let cycles_per_period = self.model.period_mesh_cycles() as i64;
+        let offset = periods * cycles_per_period;
+        let newest = self.model.teeth_of_pair(c.pair_index[0] + offset);
+        let older = self.model.teeth_of_pair(c.pair_index[1] + offset);
+        let cracked = (0..c.pairs_in_contact as usize)
+            .any(|p| self.model.pair_has_cracked_tooth(c.pair_index[p]));
+        let driver_angle = periods as f64 * self.model.period_angle_rad() + phase;
+        DynamicsSample {
+            time_s: self.time_of(index),
+            driver_displacement_m: [z[DRIVER_X], z[DRIVER_Y]],
+            driven_displacement_m: [z[DRIVEN_X], z[DRIVEN_Y]],
+            driver_velocity_mps: [z[DRIVER_X + VELOCITY], z[DRIVER_Y + VELOCITY]],
+            driven_velocity_mps: [z[DRIVEN_X + VELOCITY], z[DRIVEN_Y + VELOCITY]],
+            driver_accel_mps2: [a[DRIVER_X + VELOCITY], a[DRIVER_Y + VELOCITY]],
+            driven_accel_mps2: [a[DRIVEN_X + VELOCITY], a[DRIVEN_Y + VELOCITY]],
+            relative_rotation_m: [
+                z[RELATIVE_ROTATION],
+                z[RELATIVE_ROTATION + VELOCITY],
+                a[RELATIVE_ROTATION + VELOCITY],
+            ],
+            mesh_deflection_m: mesh_deflection_m(z),
+            mesh_force_n: LumpedModel::mesh_force_n(c, z),
+            mesh_stiffness_n_per_m: c.stiffness_n_per_m,
+            driver_angle_rad: driver_angle,
+            driven_angle_rad: driver_angle * f64::from(z1) / f64::from(z2),
+            driver_speed_rad_s: self.speed_rad_s,
+            pairs_in_contact: c.pairs_in_contact,
+            newest_pair_teeth: newest,
+            older_pair_teeth: older,
+            cracked_pair_in_contact: cracked,
+            crack_depth_m: self.crack_depth_m,
+            load_torque_nm: self.load_torque_nm,
+        }
+    }
+}
+
+impl DynamicsSimulator {
+    /// Fills `out` with the next samples.
+    pub fn fill(&mut self, out: &mut [DynamicsSample]) -> Result<(), PhysicsError> {
+        for slot in out {
+            *slot = self.next_sample()?;
+        }
+        Ok(())
+    }
+
+    /// Sets the load torque from the next sample on (replaces its schedule).
+    pub fn set_load_torque_nm(&mut self, load_torque_nm: f64) -> Result<(), PhysicsError> {
+        if !(load_torque_nm.is_finite() && (0.0..=10_000.0).contains(&load_torque_nm)) {
+            return Err(PhysicsError::OutOfRange {
+                field: "load_torque_nm",
+                value: load_torque_nm,
+                expected: "0..10000 N m",
+            });
+        }
+        self.torque_override = Some(load_torque_nm);
+        self.inputs_fixed_until = self.sample_index;
+        Ok(())
+    }
+
+    /// Sets the primary crack depth from the next sample on (replaces its schedule). The depth
+    /// is checked (severed-tooth limit) here; on error nothing changes.
+    pub fn set_crack_depth_m(&mut self, depth_m: f64) -> Result<(), PhysicsError> {
+        let mut probe = self.model.mesh().clone();
+        probe.set_cracks(&self.crack_shape.cracks_at(depth_m))?;
+        self.crack_override = Some(depth_m);
+        self.inputs_fixed_until = self.sample_index;
+        Ok(())
+    }
+
+    /// Sets the driver speed from the next sample on (replaces its schedule).
+    pub fn set_driver_speed_rpm(&mut self, speed_rpm: f64) -> Result<(), PhysicsError> {
+        if !(speed_rpm.is_finite() && (1.0..=30_000.0).contains(&speed_rpm)) {
+            return Err(PhysicsError::OutOfRange {
+                field: "driver_speed_rpm",
+                value: speed_rpm,
+                expected: "1..30000 rpm",
+            });
+        }
+        self.speed_override = Some(rpm_to_rad_s(speed_rpm));
+        self.inputs_fixed_until = self.sample_index;
+        Ok(())
+    }
+
+    /// Replaces the whole schedule from the next sample on (clears the setters' overrides).
+    pub fn set_schedule(&mut self, schedule: InputSchedule) -> Result<(), PhysicsError> {
+        schedule.validate()?;
+        self.schedule = schedule;
+        self.torque_override = None;
+        self.crack_override = None;
+        self.speed_override = None;
+        self.inputs_fixed_until = self.sample_index;
+        Ok(())
+    }
+
+    /// Time of the next sample (s; negative while settling).
+    pub fn time_s(&self) -> f64 {
+        self.time_of(self.sample_index)
+    }
+
+    /// The current state.
+    pub fn state(&self) -> &State {
+        &self.state
+    }
+
+    /// The model.
+    pub fn model(&self) -> &LumpedModel {
+        &self.model
+    }
+
+    /// The settings.
+    pub fn settings(&self) -> &SimulationParams {
+        &self.settings
+    }
+
+    /// Work counters.
+    pub fn stats(&self) -> SimulatorStats {
+        self.stats
+    }
+
+    /// Whether the fast mode uses its table now, and why not.
+    pub fn fast_mode_status(&self) -> FastModeStatus {
+        self.status
+    }
+
+    /// The fast-mode table, when one is in use.
+    pub fn table(&self) -> Option<&TransitionTable> {
+        self.table.as_ref()
+    }
+
+    /// Crack depth in effect (m).
+    pub fn crack_depth_m(&self) -> f64 {
+        self.crack_depth_m
+    }
+
+    /// State length (for callers that store states).
+    pub const STATE_LEN: usize = STATE_LEN;
+}
