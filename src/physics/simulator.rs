@@ -351,8 +351,12 @@ impl DynamicsSimulator {
             ),
         };
         let resolution = self.settings.crack_depth_resolution_m;
+        // Apply once the change reaches the resolution, and always where the profile is flat
+        // (so that its final value is reached exactly).
+        let settled =
+            self.crack_override.is_some() || self.schedule.crack_depth_m.constant_until_s(t) > t;
         if depth != self.crack_depth_m
-            && ((depth - self.crack_depth_m).abs() >= resolution || self.crack_override.is_some())
+            && ((depth - self.crack_depth_m).abs() >= resolution || settled)
         {
             self.apply_crack(depth)?;
         }
@@ -361,34 +365,36 @@ impl DynamicsSimulator {
         self.speed_rad_s = speed;
         self.next_speed_rad_s = next_speed;
         self.update_table();
-        // Until when nothing changes: the earliest change of any scheduled input.
-        let until = |p: &Profile, overridden: bool| {
+        // The first sample whose inputs may differ from these: torque and depth are read at
+        // t_m, the speed at t_m and t_{m+1}. Re-reading early is harmless, so round down.
+        let h = self.settings.sample_period_s();
+        let first_index_at = |p: &Profile, overridden: bool, lookahead: i64| {
             if overridden {
-                f64::INFINITY
+                return i64::MAX;
+            }
+            let horizon = p.constant_until_s(t);
+            if horizon.is_infinite() {
+                i64::MAX
             } else {
-                p.constant_until_s(t_next)
+                (horizon / h - 1e-6).ceil() as i64 - lookahead
             }
         };
-        let horizon = until(
+        let reread = first_index_at(
             &self.schedule.load_torque_nm,
             self.torque_override.is_some(),
+            0,
         )
-        .min(until(
+        .min(first_index_at(
             &self.schedule.crack_depth_m,
             self.crack_override.is_some(),
+            0,
         ))
-        .min(until(
+        .min(first_index_at(
             &self.schedule.driver_speed_rpm,
             self.speed_override.is_some(),
+            1,
         ));
-        let h = self.settings.sample_period_s();
-        // Sample n reads its inputs at t_n (and the speed at t_{n+1}): unchanged while
-        // t_{n+1} <= horizon.
-        self.inputs_fixed_until = if horizon.is_infinite() {
-            i64::MAX
-        } else {
-            ((horizon / h).floor() as i64).max(self.sample_index + 1)
-        };
+        self.inputs_fixed_until = reread.max(self.sample_index + 1);
         Ok(())
     }
 
