@@ -18,6 +18,10 @@ fn main() -> ExitCode {
             gearbox_sim::cli::stiffness::run(args, &mut out).map_err(Into::into)
         }
         Command::Params => gearbox_sim::cli::print_params(&mut out).map_err(Into::into),
+        Command::Simulate(args) => {
+            gearbox_sim::cli::simulate::run(args, &mut out).map_err(Into::into)
+        }
+        Command::Bench(args) => gearbox_sim::cli::bench::run(args, &mut out).map_err(Into::into),
     };
     let result = result.and_then(|()| out.flush().map_err(Into::into));
     match result {
@@ -33,10 +37,15 @@ fn main() -> ExitCode {
 fn is_broken_pipe(e: &anyhow::Error) -> bool {
     use gearbox_sim::cli::stiffness::StiffnessCommandError as S;
     e.chain().any(|cause| {
+        use gearbox_sim::cli::simulate::SimulateCommandError as Sim;
         let io = cause
             .downcast_ref::<std::io::Error>()
             .or(match cause.downcast_ref::<S>() {
                 Some(S::Io(io)) => Some(io),
+                _ => None,
+            })
+            .or(match cause.downcast_ref::<Sim>() {
+                Some(Sim::Io(io)) => Some(io),
                 _ => None,
             });
         io.is_some_and(|io| io.kind() == std::io::ErrorKind::BrokenPipe)
@@ -54,6 +63,12 @@ fn exit_code(e: &anyhow::Error) -> u8 {
                 cause.downcast_ref::<S>(),
                 Some(S::Config(_) | S::Physics(_) | S::Step(..) | S::Plot(_))
             )
+            || cause
+                .downcast_ref::<gearbox_sim::cli::simulate::SimulateCommandError>()
+                .is_some_and(|e| e.is_usage())
+            || cause
+                .downcast_ref::<gearbox_sim::cli::bench::BenchCommandError>()
+                .is_some_and(|e| e.is_usage())
     });
     if usage { 2 } else { 1 }
 }

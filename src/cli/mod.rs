@@ -1,6 +1,8 @@
 //! The command-line tools. Each subcommand turns its raw flags into a validated configuration
 //! before any work starts, writes results to stdout (or a file) and diagnostics to stderr.
 
+pub mod bench;
+pub mod simulate;
 pub mod stiffness;
 
 use std::path::PathBuf;
@@ -25,6 +27,10 @@ pub enum Command {
     Stiffness(stiffness::StiffnessArgs),
     /// List every parameter with its type, default and description.
     Params,
+    /// Simulate the gear pair's vibration and write it as CSV.
+    Simulate(simulate::SimulateArgs),
+    /// Measure the real-time factor and the error of each integrator mode.
+    Bench(bench::BenchArgs),
 }
 
 /// Flags shared by the commands that build a gearbox configuration.

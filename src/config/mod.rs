@@ -15,8 +15,9 @@ pub use params_file::{ParamAssignment, ParamsFileError, read_params_file};
 pub use value::{ParamKind, ParamValue};
 
 use crate::physics::{
-    DriverTorqueMode, DynamicsParams, FrictionModel, GearPairParams, GearSide, MaterialParams,
-    PairGeometry, PhysicsError, RootModel, ToothCrack,
+    CrackShape, DriverTorqueMode, DynamicsParams, DynamicsSimulator, FrictionModel, GearPairParams,
+    GearSide, InputSchedule, IntegratorMode, LumpedModel, MaterialParams, PairGeometry,
+    PhysicsError, RootModel, SimulationParams, ToothCrack,
 };
 
 /// The fully qualified node name the command-line tools read params files for.
@@ -86,6 +87,18 @@ impl CrackConfig {
         }
         cracks
     }
+
+    /// The crack shape for a run whose primary depth is an input: the width profile as the
+    /// relative depths, the second crack (if any) fixed.
+    pub fn to_shape(&self) -> CrackShape {
+        let mut cracks = self.to_cracks();
+        let mut template = cracks.remove(0);
+        template.depth_profile_m = self.width_profile.clone();
+        CrackShape {
+            template,
+            others: cracks,
+        }
+    }
 }
 
 /// The operating point.
@@ -138,6 +151,8 @@ pub struct GearboxConfig {
     pub operating: OperatingPoint,
     /// Dynamic model (`dynamics.*`).
     pub dynamics: DynamicsParams,
+    /// Dynamics run settings (`simulation.*`).
+    pub simulation: SimulationParams,
     /// Node settings (`use_sim_time`).
     pub node: NodeSettings,
 }
@@ -556,6 +571,44 @@ pub static PARAMETERS: &[ParamSpec] = &[
         StartupOnly,
         "Driver torque: balanced (mean torques balance with friction) or ideal (default: balanced)"
     ),
+    double_param!(
+        "simulation.sample_rate_hz",
+        simulation.sample_rate_hz,
+        StartupOnly,
+        "Output sample rate of the dynamics, Hz, 100..1e8 (default: 20000.0)"
+    ),
+    double_param!(
+        "simulation.settling_time_s",
+        simulation.settling_time_s,
+        StartupOnly,
+        "Simulated time before the first output sample, dropped, s (default: 0.2)"
+    ),
+    double_param!(
+        "simulation.mesh_phase_s",
+        simulation.mesh_phase_s,
+        StartupOnly,
+        "Time after an output instant at which the cracked pair enters contact, s (default: 2.5e-5)"
+    ),
+    enum_param!(
+        "simulation.integrator",
+        simulation.integrator,
+        IntegratorMode,
+        "fast, reference",
+        StartupOnly,
+        "Integrator: fast (precomputed transition maps) or reference (live split-step RK4) (default: fast)"
+    ),
+    count_param!(
+        "simulation.oversampling",
+        simulation.oversampling,
+        StartupOnly,
+        "RK4 steps per output sample, 1..4096; step = 1/(sample_rate_hz * oversampling) (default: 16)"
+    ),
+    double_param!(
+        "simulation.crack_depth_resolution_m",
+        simulation.crack_depth_resolution_m,
+        StartupOnly,
+        "A scheduled crack depth is applied once it moved this far, m (default: 1e-6)"
+    ),
     ParamSpec {
         name: "use_sim_time",
         kind: ParamKind::Bool,
@@ -675,6 +728,9 @@ impl GearboxConfig {
         self.dynamics
             .validate()
             .map_err(|e| physics("dynamics.", e))?;
+        self.simulation
+            .validate()
+            .map_err(|e| physics("simulation.", e))?;
         let geometry = PairGeometry::new(&self.gears).map_err(|e| physics("gear.", e))?;
         let op = &self.operating;
         if !(0.0..=10_000.0).contains(&op.load_torque_nm) {
@@ -783,6 +839,30 @@ impl GearboxConfig {
             ));
         }
         Ok(())
+    }
+
+    /// The constant inputs of this configuration (load torque, crack depth, driver speed).
+    pub fn constant_inputs(&self) -> InputSchedule {
+        InputSchedule::constant(
+            self.operating.load_torque_nm,
+            self.crack.depth_m,
+            self.operating.driver_speed_rpm,
+        )
+    }
+
+    /// The dynamics run of this configuration with `schedule` as its inputs (not yet settled).
+    pub fn dynamics_simulator(
+        &self,
+        schedule: InputSchedule,
+    ) -> Result<DynamicsSimulator, PhysicsError> {
+        let shape = self.crack.to_shape();
+        let model = LumpedModel::new(
+            &self.gears,
+            &self.material,
+            &shape.cracks_at(schedule.crack_depth_m.value_at(0.0)),
+            &self.dynamics,
+        )?;
+        DynamicsSimulator::new(model, self.simulation.clone(), schedule, shape)
     }
 
     /// Every parameter with its current value, in declaration order.

@@ -1,0 +1,296 @@
+//! `gearbox_sim bench`: real-time factor and accuracy of each integrator mode, in one run.
+//!
+//! The case: the configured pair (default the seed pair) with the crack depth of `--crack-depth-m`
+//! (default 1.2 mm), output at the configured rate (default 20 kHz). For each mode: set-up time
+//! (model, static state and, in fast mode, the transition maps), real-time factor = simulated
+//! seconds per wall-clock second in steady state (after settling, set-up excluded), medians of
+//! `--repeats` runs; the error is max |a - a_ref| / max |a_ref - mean(a_ref)| of the driver's y
+//! acceleration over 1 s, the fast mode against the reference, the reference against the same
+//! RK4 with a step four times smaller (its own discretisation error). Also the time to apply a
+//! crack change in fast mode (crack tables + rebuilding the maps of the cracked samples).
+
+use std::io::Write;
+use std::time::Instant;
+
+use clap::{Args, ValueEnum};
+
+use super::ConfigArgs;
+use crate::config::GearboxConfig;
+use crate::physics::{DynamicsSample, IntegratorMode, PhysicsError};
+
+/// Output format.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum BenchFormat {
+    /// A table for people.
+    Table,
+    /// One JSON object.
+    Json,
+}
+
+/// Flags of `gearbox_sim bench`.
+#[derive(Debug, Args)]
+pub struct BenchArgs {
+    #[command(flatten)]
+    config: ConfigArgs,
+    /// Output format.
+    #[arg(long, value_enum, default_value_t = BenchFormat::Table)]
+    format: BenchFormat,
+    /// Simulated seconds timed for the fast mode.
+    #[arg(long, value_name = "T", default_value_t = 20.0)]
+    fast_duration_s: f64,
+    /// Simulated seconds timed for the reference mode.
+    #[arg(long, value_name = "T", default_value_t = 1.0)]
+    reference_duration_s: f64,
+    /// Runs per mode (medians are reported).
+    #[arg(long, value_name = "N", default_value_t = 3)]
+    repeats: u32,
+}
+
+/// Errors of the bench command.
+#[derive(Debug, thiserror::Error)]
+pub enum BenchCommandError {
+    /// Bad configuration.
+    #[error(transparent)]
+    Config(#[from] crate::config::ConfigError),
+    /// The physics rejected the configuration.
+    #[error(transparent)]
+    Physics(#[from] PhysicsError),
+    /// A flag value is not acceptable.
+    #[error("{flag} {value}: {reason}")]
+    Flag {
+        /// The flag.
+        flag: &'static str,
+        /// Its value.
+        value: f64,
+        /// Why.
+        reason: &'static str,
+    },
+    /// Writing failed.
+    #[error(transparent)]
+    Io(#[from] std::io::Error),
+}
+
+impl BenchCommandError {
+    /// Whether the user has to fix the command line (exit code 2).
+    pub fn is_usage(&self) -> bool {
+        !matches!(self, BenchCommandError::Io(_))
+    }
+}
+
+/// The result of one mode.
+#[derive(Debug, Clone, serde::Serialize)]
+pub struct ModeResult {
+    /// `fast` or `reference`.
+    pub integrator: &'static str,
+    /// Simulated seconds per wall-clock second (median).
+    pub realtime_factor: f64,
+    /// Accuracy measure (see the module docs).
+    pub max_rel_error: f64,
+    /// What the error is measured against.
+    pub error_against: &'static str,
+    /// Set-up time (median), s.
+    pub setup_s: f64,
+}
+
+/// Everything the command measures.
+#[derive(Debug, Clone, serde::Serialize)]
+pub struct BenchReport {
+    /// One entry per mode.
+    pub modes: Vec<ModeResult>,
+    /// Time to apply one crack change in fast mode (median), s.
+    pub crack_change_s: f64,
+    /// Maps rebuilt per crack change.
+    pub crack_change_maps: u64,
+    /// Samples per period of the fast-mode table.
+    pub table_samples: usize,
+    /// Output sample rate, Hz.
+    pub sample_rate_hz: f64,
+    /// Crack depth, m.
+    pub crack_depth_m: f64,
+}
+
+fn median(mut values: Vec<f64>) -> f64 {
+    values.sort_by(f64::total_cmp);
+    values[values.len() / 2]
+}
+
+fn with_mode(config: &GearboxConfig, mode: IntegratorMode, oversampling: u32) -> GearboxConfig {
+    let mut c = config.clone();
+    c.simulation.integrator = mode;
+    c.simulation.oversampling = oversampling;
+    c
+}
+
+/// Driver y acceleration over `samples` after settling.
+fn accel_y(config: &GearboxConfig, samples: usize) -> Result<Vec<f64>, PhysicsError> {
+    let mut sim = config.dynamics_simulator(config.constant_inputs())?;
+    sim.settle()?;
+    let mut out = vec![DynamicsSample::default(); samples];
+    sim.fill(&mut out)?;
+    Ok(out.iter().map(|s| s.driver_accel_mps2[1]).collect())
+}
+
+/// max |a - b| / max |b - mean(b)|.
+pub fn relative_error(a: &[f64], b: &[f64]) -> f64 {
+    let mean = b.iter().sum::<f64>() / b.len() as f64;
+    let scale = b.iter().map(|v| (v - mean).abs()).fold(0.0, f64::max);
+    let diff = a
+        .iter()
+        .zip(b)
+        .map(|(x, y)| (x - y).abs())
+        .fold(0.0, f64::max);
+    diff / scale
+}
+
+/// (setup s, realtime factor) of one timed run.
+fn timed_run(config: &GearboxConfig, duration_s: f64) -> Result<(f64, f64), PhysicsError> {
+    let start = Instant::now();
+    let mut sim = config.dynamics_simulator(config.constant_inputs())?;
+    let setup_s = start.elapsed().as_secs_f64();
+    sim.settle()?;
+    let fs = config.simulation.sample_rate_hz;
+    let batch = ((0.01 * fs).round() as usize).max(1);
+    let mut buffer = vec![DynamicsSample::default(); batch];
+    let total = (duration_s * fs).round() as usize;
+    let mut sink = 0.0;
+    let start = Instant::now();
+    let mut done = 0;
+    while done < total {
+        let n = batch.min(total - done);
+        sim.fill(&mut buffer[..n])?;
+        sink += buffer[n - 1].driver_accel_mps2[1];
+        done += n;
+    }
+    let wall = start.elapsed().as_secs_f64();
+    std::hint::black_box(sink);
+    Ok((setup_s, done as f64 / fs / wall))
+}
+
+/// Measures everything.
+pub fn measure(args: &BenchArgs) -> Result<BenchReport, BenchCommandError> {
+    let mut config =
+        GearboxConfig::load(args.config.params_file.as_deref(), &args.config.node_name)?;
+    if args.config.crack_depth_m.is_none() {
+        config.crack.depth_m = 1.2e-3;
+    }
+    args.config.apply_overrides(&mut config, &[])?;
+    for (flag, value) in [
+        ("--fast-duration-s", args.fast_duration_s),
+        ("--reference-duration-s", args.reference_duration_s),
+    ] {
+        if !(value.is_finite() && value > 0.0 && value <= 1e4) {
+            return Err(BenchCommandError::Flag {
+                flag,
+                value,
+                reason: "must be in (0, 1e4] s",
+            });
+        }
+    }
+    let repeats = args.repeats.clamp(1, 100);
+    let m = config.simulation.oversampling;
+    let fs = config.simulation.sample_rate_hz;
+    let one_second = fs.round() as usize;
+    let fast_cfg = with_mode(&config, IntegratorMode::Fast, m);
+    let reference_cfg = with_mode(&config, IntegratorMode::Reference, m);
+    let reference = accel_y(&reference_cfg, one_second)?;
+    let fast = accel_y(&fast_cfg, one_second)?;
+    let finer = accel_y(
+        &with_mode(&config, IntegratorMode::Reference, m.saturating_mul(4)),
+        one_second,
+    )?;
+    let mut modes = Vec::new();
+    for (name, cfg, duration, error, against) in [
+        (
+            "fast",
+            &fast_cfg,
+            args.fast_duration_s,
+            relative_error(&fast, &reference),
+            "reference",
+        ),
+        (
+            "reference",
+            &reference_cfg,
+            args.reference_duration_s,
+            relative_error(&reference, &finer),
+            "reference_step_over_4",
+        ),
+    ] {
+        let mut setups = Vec::new();
+        let mut factors = Vec::new();
+        for _ in 0..repeats {
+            let (setup, factor) = timed_run(cfg, duration)?;
+            setups.push(setup);
+            factors.push(factor);
+        }
+        modes.push(ModeResult {
+            integrator: name,
+            realtime_factor: median(factors),
+            max_rel_error: error,
+            error_against: against,
+            setup_s: median(setups),
+        });
+    }
+    // Crack change in fast mode: alternate between two depths, one sample after each.
+    let mut sim = fast_cfg.dynamics_simulator(fast_cfg.constant_inputs())?;
+    sim.settle()?;
+    let table_samples = sim.table().map_or(0, |t| t.len());
+    let mut times = Vec::new();
+    let mut one = [DynamicsSample::default()];
+    let before = sim.stats().maps_rebuilt;
+    let changes = 5 * repeats as u64;
+    for i in 0..changes {
+        let depth = if i % 2 == 0 { 1.3e-3 } else { 1.2e-3 };
+        let start = Instant::now();
+        sim.set_crack_depth_m(depth)?;
+        sim.fill(&mut one)?;
+        times.push(start.elapsed().as_secs_f64());
+    }
+    let crack_change_maps = (sim.stats().maps_rebuilt - before) / changes;
+    Ok(BenchReport {
+        modes,
+        crack_change_s: median(times),
+        crack_change_maps,
+        table_samples,
+        sample_rate_hz: fs,
+        crack_depth_m: config.crack.depth_m,
+    })
+}
+
+/// Runs the command.
+pub fn run(args: &BenchArgs, out: &mut dyn Write) -> Result<(), BenchCommandError> {
+    let report = measure(args)?;
+    match args.format {
+        BenchFormat::Json => {
+            serde_json::to_writer(&mut *out, &report).map_err(std::io::Error::other)?;
+            writeln!(out)?;
+        }
+        BenchFormat::Table => {
+            writeln!(
+                out,
+                "seed pair, crack {} mm, {} Hz output, medians",
+                report.crack_depth_m * 1e3,
+                report.sample_rate_hz
+            )?;
+            writeln!(
+                out,
+                "{:<10} {:>16} {:>14} {:>24} {:>10}",
+                "integrator", "realtime factor", "max rel error", "against", "setup [s]"
+            )?;
+            for m in &report.modes {
+                writeln!(
+                    out,
+                    "{:<10} {:>16.1} {:>14.3e} {:>24} {:>10.4}",
+                    m.integrator, m.realtime_factor, m.max_rel_error, m.error_against, m.setup_s
+                )?;
+            }
+            writeln!(
+                out,
+                "crack change (fast mode): {:.3} ms, {} of {} maps rebuilt",
+                report.crack_change_s * 1e3,
+                report.crack_change_maps,
+                report.table_samples
+            )?;
+        }
+    }
+    Ok(())
+}

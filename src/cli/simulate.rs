@@ -1,0 +1,523 @@
+//! `gearbox_sim simulate`: the time response of the gear pair as CSV.
+//!
+//! Contract: CSV with a header row ([`COLUMNS`]), one row per output sample after the settling
+//! time, on stdout or into `--out`; diagnostics and progress on stderr. The same inputs give
+//! byte-identical output. Bad flags or values: a message naming the flag, exit code 2, nothing
+//! on stdout. Memory stays flat: samples are produced and written in 10 ms batches.
+
+use std::io::Write;
+use std::path::PathBuf;
+
+use clap::Args;
+
+use super::ConfigArgs;
+use crate::config::GearboxConfig;
+use crate::physics::{
+    DynamicsSample, DynamicsSimulator, InputSchedule, IntegratorMode, PhysicsError, Profile,
+};
+use crate::report::plot::{Chart, PlotError, Series, draw_charts};
+
+/// Flags of `gearbox_sim simulate`.
+#[derive(Debug, Args)]
+pub struct SimulateArgs {
+    #[command(flatten)]
+    config: ConfigArgs,
+    /// Simulated time after the settling time, s.
+    #[arg(
+        long,
+        value_name = "T",
+        default_value_t = 1.0,
+        allow_negative_numbers = true
+    )]
+    duration_s: f64,
+    /// Load torque on the driven gear, N m (overrides the file).
+    #[arg(long, value_name = "T", allow_negative_numbers = true)]
+    load_torque_nm: Option<f64>,
+    /// Driver speed, rpm (overrides the file).
+    #[arg(long, value_name = "N", allow_negative_numbers = true)]
+    driver_speed_rpm: Option<f64>,
+    /// Output sample rate, Hz (overrides the file; default 20000).
+    #[arg(long, value_name = "F", allow_negative_numbers = true)]
+    sample_rate_hz: Option<f64>,
+    /// Settling time before the first output sample, s (overrides the file; default 0.2).
+    #[arg(long, value_name = "T", allow_negative_numbers = true)]
+    settling_s: Option<f64>,
+    /// Integrator: fast or reference (overrides the file; default fast).
+    #[arg(long, value_name = "MODE")]
+    integrator: Option<String>,
+    /// RK4 steps per output sample (overrides the file; default 16).
+    #[arg(long, value_name = "M")]
+    oversampling: Option<u32>,
+    /// Grow the crack linearly from `--crack-depth-m` to this depth, m.
+    #[arg(
+        long,
+        value_name = "Q",
+        allow_negative_numbers = true,
+        requires = "crack_growth_duration_s"
+    )]
+    crack_growth_to_m: Option<f64>,
+    /// Duration of the crack growth, s (starting at `--crack-growth-start-s`).
+    #[arg(
+        long,
+        value_name = "T",
+        allow_negative_numbers = true,
+        requires = "crack_growth_to_m"
+    )]
+    crack_growth_duration_s: Option<f64>,
+    /// Start of the crack growth, s after the settling time.
+    #[arg(
+        long,
+        value_name = "T",
+        default_value_t = 0.0,
+        allow_negative_numbers = true
+    )]
+    crack_growth_start_s: f64,
+    /// Ramp the driver speed to this speed, rpm.
+    #[arg(
+        long,
+        value_name = "N",
+        allow_negative_numbers = true,
+        requires = "speed_ramp_s"
+    )]
+    speed_ramp_to_rpm: Option<f64>,
+    /// Duration of the speed ramp, s (starting at `--speed-ramp-start-s`).
+    #[arg(
+        long,
+        value_name = "T",
+        allow_negative_numbers = true,
+        requires = "speed_ramp_to_rpm"
+    )]
+    speed_ramp_s: Option<f64>,
+    /// Start of the speed ramp, s after the settling time.
+    #[arg(
+        long,
+        value_name = "T",
+        default_value_t = 0.0,
+        allow_negative_numbers = true
+    )]
+    speed_ramp_start_s: f64,
+    /// Step the load torque to this value, N m, at `--torque-step-at-s`.
+    #[arg(
+        long,
+        value_name = "T",
+        allow_negative_numbers = true,
+        requires = "torque_step_at_s"
+    )]
+    torque_step_nm: Option<f64>,
+    /// Time of the torque step, s after the settling time.
+    #[arg(
+        long,
+        value_name = "T",
+        allow_negative_numbers = true,
+        requires = "torque_step_nm"
+    )]
+    torque_step_at_s: Option<f64>,
+    /// CSV file to write (stdout when absent).
+    #[arg(long, value_name = "FILE.csv")]
+    out: Option<PathBuf>,
+    /// Also draw the time response and the spectrum of the driver's y acceleration (.png/.svg).
+    #[arg(long, value_name = "FILE")]
+    plot: Option<PathBuf>,
+}
+
+/// Errors of the simulate command.
+#[derive(Debug, thiserror::Error)]
+pub enum SimulateCommandError {
+    /// Bad configuration.
+    #[error(transparent)]
+    Config(#[from] crate::config::ConfigError),
+    /// The physics rejected an input.
+    #[error(transparent)]
+    Physics(#[from] PhysicsError),
+    /// A flag value is not acceptable.
+    #[error("{flag} {value}: {reason}")]
+    Flag {
+        /// The flag.
+        flag: &'static str,
+        /// Its value.
+        value: String,
+        /// Why.
+        reason: String,
+    },
+    /// The plot could not be drawn.
+    #[error(transparent)]
+    Plot(#[from] PlotError),
+    /// Writing failed.
+    #[error(transparent)]
+    Io(#[from] std::io::Error),
+}
+
+impl SimulateCommandError {
+    /// Whether the user has to fix the command line (exit code 2).
+    pub fn is_usage(&self) -> bool {
+        !matches!(self, SimulateCommandError::Io(_))
+    }
+}
+
+/// CSV columns, in order.
+pub const COLUMNS: [&str; 27] = [
+    "t_s",
+    "driver_x_m",
+    "driver_y_m",
+    "driven_x_m",
+    "driven_y_m",
+    "driver_vel_x_mps",
+    "driver_vel_y_mps",
+    "driven_vel_x_mps",
+    "driven_vel_y_mps",
+    "driver_accel_x_mps2",
+    "driver_accel_y_mps2",
+    "driven_accel_x_mps2",
+    "driven_accel_y_mps2",
+    "relative_rotation_m",
+    "mesh_deflection_m",
+    "mesh_force_n",
+    "k_mesh_n_per_m",
+    "driver_angle_rad",
+    "driven_angle_rad",
+    "driver_speed_rad_s",
+    "pairs_in_contact",
+    "newest_pair_driver_tooth",
+    "newest_pair_driven_tooth",
+    "cracked_pair_in_contact",
+    "crack_depth_m",
+    "load_torque_nm",
+    "driver_torque_nm",
+];
+
+fn flag_error(flag: &'static str, value: impl ToString, reason: &str) -> SimulateCommandError {
+    SimulateCommandError::Flag {
+        flag,
+        value: value.to_string(),
+        reason: reason.to_owned(),
+    }
+}
+
+/// The validated inputs of a run.
+pub struct SimulationPlan {
+    /// The configuration.
+    pub config: GearboxConfig,
+    /// The inputs over time.
+    pub schedule: InputSchedule,
+    /// Output samples.
+    pub samples: u64,
+}
+
+/// Turns the flags into a validated configuration and schedule (no work done yet).
+pub fn plan(args: &SimulateArgs) -> Result<SimulationPlan, SimulateCommandError> {
+    use crate::config::{ParamValue, ValueSource};
+    let mut config =
+        GearboxConfig::load(args.config.params_file.as_deref(), &args.config.node_name)?;
+    let mut extra: Vec<(&str, Option<f64>)> = vec![
+        ("load_torque_nm", args.load_torque_nm),
+        ("driver_speed_rpm", args.driver_speed_rpm),
+        ("simulation.sample_rate_hz", args.sample_rate_hz),
+        ("simulation.settling_time_s", args.settling_s),
+    ];
+    extra.retain(|(_, v)| v.is_some());
+    if let Some(mode) = &args.integrator {
+        if IntegratorMode::parse(mode).is_none() {
+            return Err(flag_error(
+                "--integrator",
+                mode,
+                "must be `fast` or `reference`",
+            ));
+        }
+        config.apply(
+            "simulation.integrator",
+            &ParamValue::String(mode.clone()),
+            &ValueSource::CommandLine,
+        )?;
+    }
+    if let Some(m) = args.oversampling {
+        config.apply(
+            "simulation.oversampling",
+            &ParamValue::Integer(i64::from(m)),
+            &ValueSource::CommandLine,
+        )?;
+    }
+    args.config.apply_overrides(&mut config, &extra)?;
+    if !(args.duration_s.is_finite() && args.duration_s > 0.0 && args.duration_s <= 1e6) {
+        return Err(flag_error(
+            "--duration-s",
+            args.duration_s,
+            "must be in (0, 1e6] s",
+        ));
+    }
+    let mut schedule = config.constant_inputs();
+    let positive = |flag: &'static str, v: f64| {
+        if v.is_finite() && v >= 0.0 {
+            Ok(v)
+        } else {
+            Err(flag_error(
+                flag,
+                v,
+                "must be a finite non-negative number of seconds",
+            ))
+        }
+    };
+    if let (Some(to), Some(duration)) = (args.crack_growth_to_m, args.crack_growth_duration_s) {
+        let duration = positive("--crack-growth-duration-s", duration)?;
+        let start = positive("--crack-growth-start-s", args.crack_growth_start_s)?;
+        if !(to.is_finite() && to >= 0.0) {
+            return Err(flag_error(
+                "--crack-growth-to-m",
+                to,
+                "must be a non-negative depth",
+            ));
+        }
+        // The deepest crack of the run must not sever the tooth: check it now.
+        let mut deepest = config.clone();
+        deepest.crack.depth_m = to.max(config.crack.depth_m);
+        deepest
+            .validate_from(&ValueSource::CommandLine)
+            .map_err(|e| flag_error("--crack-growth-to-m", to, &e.to_string()))?;
+        schedule.crack_depth_m = Profile::ramp(start, duration, config.crack.depth_m, to);
+    }
+    if let (Some(to), Some(duration)) = (args.speed_ramp_to_rpm, args.speed_ramp_s) {
+        let duration = positive("--speed-ramp-s", duration)?;
+        let start = positive("--speed-ramp-start-s", args.speed_ramp_start_s)?;
+        if !(to.is_finite() && (1.0..=30_000.0).contains(&to)) {
+            return Err(flag_error(
+                "--speed-ramp-to-rpm",
+                to,
+                "must be in 1..30000 rpm",
+            ));
+        }
+        schedule.driver_speed_rpm =
+            Profile::ramp(start, duration, config.operating.driver_speed_rpm, to);
+    }
+    if let (Some(torque), Some(at)) = (args.torque_step_nm, args.torque_step_at_s) {
+        let at = positive("--torque-step-at-s", at)?;
+        if !(torque.is_finite() && (0.0..=10_000.0).contains(&torque)) {
+            return Err(flag_error(
+                "--torque-step-nm",
+                torque,
+                "must be in 0..10000 N m",
+            ));
+        }
+        schedule.load_torque_nm = Profile::step(at, config.operating.load_torque_nm, torque);
+    }
+    schedule.validate()?;
+    let samples = (args.duration_s * config.simulation.sample_rate_hz).round() as u64;
+    if samples == 0 {
+        return Err(flag_error(
+            "--duration-s",
+            args.duration_s,
+            "is shorter than one sample",
+        ));
+    }
+    if let Some(path) = &args.plot {
+        match path.extension().and_then(|e| e.to_str()) {
+            Some("png" | "svg") => {}
+            _ => {
+                return Err(flag_error(
+                    "--plot",
+                    path.display(),
+                    "must end in .png or .svg",
+                ));
+            }
+        }
+    }
+    Ok(SimulationPlan {
+        config,
+        schedule,
+        samples,
+    })
+}
+
+/// Writes one CSV row.
+pub fn write_row(line: &mut String, s: &DynamicsSample, driver_torque_nm: f64) {
+    use std::fmt::Write as _;
+    line.clear();
+    let values = [
+        s.time_s,
+        s.driver_displacement_m[0],
+        s.driver_displacement_m[1],
+        s.driven_displacement_m[0],
+        s.driven_displacement_m[1],
+        s.driver_velocity_mps[0],
+        s.driver_velocity_mps[1],
+        s.driven_velocity_mps[0],
+        s.driven_velocity_mps[1],
+        s.driver_accel_mps2[0],
+        s.driver_accel_mps2[1],
+        s.driven_accel_mps2[0],
+        s.driven_accel_mps2[1],
+        s.relative_rotation_m[0],
+        s.mesh_deflection_m,
+        s.mesh_force_n,
+        s.mesh_stiffness_n_per_m,
+        s.driver_angle_rad,
+        s.driven_angle_rad,
+        s.driver_speed_rad_s,
+    ];
+    for (i, v) in values.iter().enumerate() {
+        if i > 0 {
+            line.push(',');
+        }
+        if i == 0 {
+            let _ = write!(line, "{v}");
+        } else {
+            let _ = write!(line, "{v:e}");
+        }
+    }
+    let _ = writeln!(
+        line,
+        ",{},{},{},{},{},{},{}",
+        s.pairs_in_contact,
+        s.newest_pair_teeth.0,
+        s.newest_pair_teeth.1,
+        u8::from(s.cracked_pair_in_contact),
+        s.crack_depth_m,
+        s.load_torque_nm,
+        driver_torque_nm
+    );
+}
+
+/// Keeps what the plot needs with bounded memory: the first 0.1 s of the time response and
+/// (for the spectrum) up to 2^18 samples of a_y.
+struct PlotBuffer {
+    time: Vec<(f64, f64)>,
+    accel: Vec<f64>,
+    time_limit: usize,
+    accel_limit: usize,
+}
+
+/// Runs the command.
+pub fn run(args: &SimulateArgs, out: &mut dyn Write) -> Result<(), SimulateCommandError> {
+    let plan = plan(args)?;
+    let mut sim = plan.config.dynamics_simulator(plan.schedule.clone())?;
+    let fs = plan.config.simulation.sample_rate_hz;
+    let progress = progress_bar(plan.samples);
+    sim.settle()?;
+    let mut file_out;
+    let sink: &mut dyn Write = match &args.out {
+        Some(path) => {
+            file_out = std::io::BufWriter::new(std::fs::File::create(path)?);
+            &mut file_out
+        }
+        None => out,
+    };
+    writeln!(sink, "{}", COLUMNS.join(","))?;
+    let mut plot = args.plot.as_ref().map(|_| PlotBuffer {
+        time: Vec::new(),
+        accel: Vec::new(),
+        time_limit: (0.1 * fs).ceil() as usize,
+        accel_limit: 1 << 18,
+    });
+    let batch = ((0.01 * fs).round() as usize).max(1);
+    let mut buffer = vec![DynamicsSample::default(); batch];
+    let mut line = String::with_capacity(512);
+    let mut written = 0u64;
+    while written < plan.samples {
+        let n = batch.min((plan.samples - written) as usize);
+        sim.fill(&mut buffer[..n])?;
+        for s in &buffer[..n] {
+            write_row(&mut line, s, sim.model().driver_torque_nm(s.load_torque_nm));
+            sink.write_all(line.as_bytes())?;
+            if let Some(p) = &mut plot {
+                if p.time.len() < p.time_limit {
+                    p.time.push((s.time_s, s.driver_accel_mps2[1]));
+                }
+                if p.accel.len() < p.accel_limit {
+                    p.accel.push(s.driver_accel_mps2[1]);
+                }
+            }
+        }
+        written += n as u64;
+        if let Some(bar) = &progress {
+            bar.set_position(written);
+        }
+    }
+    sink.flush()?;
+    if let Some(bar) = progress {
+        bar.finish_and_clear();
+    }
+    report_fallback(&sim);
+    if let (Some(path), Some(p)) = (&args.plot, plot) {
+        draw(path, &plan.config, &p, fs)?;
+    }
+    Ok(())
+}
+
+fn report_fallback(sim: &DynamicsSimulator) {
+    let stats = sim.stats();
+    if sim.settings().integrator == IntegratorMode::Fast && stats.fallback_samples > 0 {
+        eprintln!(
+            "gearbox_sim: note: {} samples used the general RK4 (speed changing, or a revolution \
+             of the cracked gear is not a whole number of samples at this speed and rate)",
+            stats.fallback_samples
+        );
+    }
+}
+
+fn progress_bar(samples: u64) -> Option<indicatif::ProgressBar> {
+    use std::io::IsTerminal;
+    if !std::io::stderr().is_terminal() || samples < 200_000 {
+        return None;
+    }
+    let bar = indicatif::ProgressBar::new(samples);
+    if let Ok(style) = indicatif::ProgressStyle::with_template(
+        "{spinner} simulating [{bar:40}] {pos}/{len} samples ({eta})",
+    ) {
+        bar.set_style(style);
+    }
+    Some(bar)
+}
+
+fn draw(
+    path: &std::path::Path,
+    config: &GearboxConfig,
+    p: &PlotBuffer,
+    fs: f64,
+) -> Result<(), PlotError> {
+    // Whole power-of-two prefix is not needed: rustfft handles any length.
+    let n = p.accel.len();
+    let mean = p.accel.iter().sum::<f64>() / n.max(1) as f64;
+    let mut buffer: Vec<rustfft::num_complex::Complex<f64>> = p
+        .accel
+        .iter()
+        .map(|&a| rustfft::num_complex::Complex::new(a - mean, 0.0))
+        .collect();
+    rustfft::FftPlanner::new()
+        .plan_fft_forward(n)
+        .process(&mut buffer);
+    let max_freq = (fs / 2.0).min(6000.0);
+    let spectrum: Vec<(f64, f64)> = buffer[..n / 2]
+        .iter()
+        .enumerate()
+        .map(|(k, c)| (k as f64 * fs / n as f64, 2.0 * c.norm() / n as f64))
+        .filter(|(f, _)| *f <= max_freq)
+        .collect();
+    let title = format!(
+        "Driver y acceleration, crack {} mm, {} N m, {} rpm",
+        config.crack.depth_m * 1e3,
+        config.operating.load_torque_nm,
+        config.operating.driver_speed_rpm
+    );
+    let time_chart = Chart::new(
+        &title,
+        "time after settling [s]",
+        "a_y driver [m/s^2]",
+        vec![Series {
+            label: String::new(),
+            points: p.time.clone(),
+        }],
+    );
+    let mut spectrum_chart = Chart::new(
+        &format!(
+            "Amplitude spectrum 2|X|/N, rectangular window, {} samples ({:.3} Hz bins)",
+            n,
+            fs / n as f64
+        ),
+        "frequency [Hz]",
+        "amplitude [m/s^2]",
+        vec![Series {
+            label: String::new(),
+            points: spectrum,
+        }],
+    );
+    spectrum_chart.log_y = true;
+    draw_charts(path, &[time_chart, spectrum_chart], 1400, 900)
+}
