@@ -28,7 +28,7 @@ pub enum Command {
     /// List every parameter with its type, default and description.
     Params,
     /// Simulate the gear pair's vibration and write it as CSV.
-    Simulate(simulate::SimulateArgs),
+    Simulate(Box<simulate::SimulateArgs>),
     /// Measure the real-time factor and the error of each integrator mode.
     Bench(bench::BenchArgs),
 }

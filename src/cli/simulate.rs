@@ -472,7 +472,6 @@ fn draw(
     p: &PlotBuffer,
     fs: f64,
 ) -> Result<(), PlotError> {
-    // Whole power-of-two prefix is not needed: rustfft handles any length.
     let n = p.accel.len();
     let mean = p.accel.iter().sum::<f64>() / n.max(1) as f64;
     let mut buffer: Vec<rustfft::num_complex::Complex<f64>> = p
@@ -519,5 +518,14 @@ fn draw(
         }],
     );
     spectrum_chart.log_y = true;
+    // Six decades below the highest line: the rest is the rounding floor (~1e-14).
+    let peak = spectrum_chart.series[0]
+        .points
+        .iter()
+        .map(|p| p.1)
+        .fold(0.0, f64::max);
+    if peak > 0.0 {
+        spectrum_chart.y_range = Some((peak * 1e-6, peak * 2.0));
+    }
     draw_charts(path, &[time_chart, spectrum_chart], 1400, 900)
 }

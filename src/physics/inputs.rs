@@ -44,8 +44,15 @@ impl Profile {
                 reason: "a profile needs at least one knot".into(),
             });
         }
+        // Finite first, so that the order check below compares numbers.
+        if let Some(bad) = knots.iter().find(|k| !(k.0.is_finite() && k.1.is_finite())) {
+            return Err(PhysicsError::InvalidInput {
+                field,
+                reason: format!("knot ({}, {}) is not finite", bad.0, bad.1),
+            });
+        }
         for pair in knots.windows(2) {
-            if !(pair[1].0 >= pair[0].0) {
+            if pair[1].0 < pair[0].0 {
                 return Err(PhysicsError::InvalidInput {
                     field,
                     reason: format!(
@@ -54,12 +61,6 @@ impl Profile {
                     ),
                 });
             }
-        }
-        if let Some(bad) = knots.iter().find(|k| !(k.0.is_finite() && k.1.is_finite())) {
-            return Err(PhysicsError::InvalidInput {
-                field,
-                reason: format!("knot ({}, {}) is not finite", bad.0, bad.1),
-            });
         }
         Ok(Self { knots })
     }

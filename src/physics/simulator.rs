@@ -263,6 +263,11 @@ pub struct DynamicsSimulator {
     speed_override: Option<f64>,
     stats: SimulatorStats,
     status: FastModeStatus,
+    teeth: (u32, u32),
+    tooth_base: (u32, u32),
+    tooth_base_periods: i64,
+    period_angle_rad: f64,
+    gear_ratio: f64,
 }
 
 fn rpm_to_rad_s(rpm: f64) -> f64 {
@@ -312,6 +317,11 @@ impl DynamicsSimulator {
             speed_override: None,
             stats: SimulatorStats::default(),
             status: FastModeStatus::NotFast,
+            teeth: model.teeth(),
+            tooth_base: model.teeth_of_pair(periods * model.period_mesh_cycles() as i64),
+            tooth_base_periods: periods,
+            period_angle_rad: period,
+            gear_ratio: f64::from(model.teeth().0) / f64::from(model.teeth().1),
             model,
             settings,
             schedule,
@@ -450,9 +460,10 @@ impl DynamicsSimulator {
         }
         let z = self.state;
         let (phase, periods) = (self.phase_rad, self.periods);
-        let coefficients = match (&self.table, self.status) {
+        let (coefficients, cracked) = match (&self.table, self.status) {
             (Some(table), FastModeStatus::Table) => {
-                let c = table.map(self.table_index).coefficients;
+                let map = table.map(self.table_index);
+                let (c, cracked) = (map.coefficients, map.cracked_in_contact);
                 table.step(self.table_index, &mut self.state, self.forcing_mps2);
                 self.table_index += 1;
                 if self.table_index == table.len() {
@@ -460,7 +471,7 @@ impl DynamicsSimulator {
                     self.periods += 1;
                 }
                 self.phase_rad = table.phase_of(self.table_index);
-                c
+                (c, cracked)
             }
             _ => {
                 let span = SampleSpan {
@@ -483,33 +494,60 @@ impl DynamicsSimulator {
                 } else {
                     self.phase_rad = next;
                 }
-                c
+                let cracked = (0..c.pairs_in_contact as usize)
+                    .any(|p| self.model.pair_has_cracked_tooth(c.pair_index[p]));
+                (c, cracked)
             }
         };
-        let sample = self.output(&z, &coefficients, self.sample_index, phase, periods);
+        if periods != self.tooth_base_periods {
+            self.update_tooth_base(periods);
+        }
+        let sample = self.output(&z, &coefficients, cracked, phase, periods);
         self.sample_index += 1;
         Ok(sample)
     }
 
+    /// Tooth numbers of pair 0 of the phase frame after `periods` periods.
+    fn update_tooth_base(&mut self, periods: i64) {
+        let cycles = self.model.period_mesh_cycles() as i64;
+        self.tooth_base = self.model.teeth_of_pair(periods * cycles);
+        self.tooth_base_periods = periods;
+    }
+
+    #[inline]
+    fn teeth_of(&self, pair_index: i64) -> (u32, u32) {
+        let wrap = |base: u32, teeth: u32| {
+            let mut t = pair_index + i64::from(base);
+            let z = i64::from(teeth);
+            while t < 0 {
+                t += z;
+            }
+            while t >= z {
+                t -= z;
+            }
+            t as u32
+        };
+        (
+            wrap(self.tooth_base.0, self.teeth.0),
+            wrap(self.tooth_base.1, self.teeth.1),
+        )
+    }
+
+    #[inline]
     fn output(
         &self,
         z: &State,
         c: &MeshCoefficients,
-        index: i64,
+        cracked: bool,
         phase: f64,
         periods: i64,
     ) -> DynamicsSample {
         let a = self.model.derivative(c, z, self.forcing_mps2);
-        let (z1, z2) = self.model.teeth();
-        let cycles_per_period = self.model.period_mesh_cycles() as i64;
-        let offset = periods * cycles_per_period;
-        let newest = self.model.teeth_of_pair(c.pair_index[0] + offset);
-        let older = self.model.teeth_of_pair(c.pair_index[1] + offset);
-        let cracked = (0..c.pairs_in_contact as usize)
-            .any(|p| self.model.pair_has_cracked_tooth(c.pair_index[p]));
-        let driver_angle = periods as f64 * self.model.period_angle_rad() + phase;
+        let newest = self.teeth_of(c.pair_index[0]);
+        let older = self.teeth_of(c.pair_index[1]);
+        let driver_angle = periods as f64 * self.period_angle_rad + phase;
         DynamicsSample {
-            time_s: self.time_of(index),
+            time_s: self.time_of(self.sample_index),
             driver_displacement_m: [z[DRIVER_X], z[DRIVER_Y]],
             driven_displacement_m: [z[DRIVEN_X], z[DRIVEN_Y]],
             driver_velocity_mps: [z[DRIVER_X + VELOCITY], z[DRIVER_Y + VELOCITY]],
@@ -525,7 +563,7 @@ impl DynamicsSimulator {
             mesh_force_n: LumpedModel::mesh_force_n(c, z),
             mesh_stiffness_n_per_m: c.stiffness_n_per_m,
             driver_angle_rad: driver_angle,
-            driven_angle_rad: driver_angle * f64::from(z1) / f64::from(z2),
+            driven_angle_rad: driver_angle * self.gear_ratio,
             driver_speed_rad_s: self.speed_rad_s,
             pairs_in_contact: c.pairs_in_contact,
             newest_pair_teeth: newest,
@@ -563,8 +601,24 @@ impl DynamicsSimulator {
     /// Sets the primary crack depth from the next sample on (replaces its schedule). The depth
     /// is checked (severed-tooth limit) here; on error nothing changes.
     pub fn set_crack_depth_m(&mut self, depth_m: f64) -> Result<(), PhysicsError> {
-        let mut probe = self.model.mesh().clone();
-        probe.set_cracks(&self.crack_shape.cracks_at(depth_m))?;
+        let crack = &self.crack_shape.template;
+        let limit = self
+            .model
+            .mesh()
+            .severed_depth_limit_m(crack.gear, crack.angle_deg);
+        let deepest = depth_m * crack.max_depth_m();
+        if !(depth_m.is_finite() && depth_m >= 0.0) {
+            return Err(PhysicsError::InvalidCrack(format!(
+                "crack depth {depth_m} m is not a finite non-negative length"
+            )));
+        }
+        if deepest >= limit {
+            return Err(PhysicsError::CrackTooDeep {
+                depth_m: deepest,
+                limit_m: limit,
+                angle_deg: crack.angle_deg,
+            });
+        }
         self.crack_override = Some(depth_m);
         self.inputs_fixed_until = self.sample_index;
         Ok(())

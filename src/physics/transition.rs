@@ -14,14 +14,17 @@ use super::lumped_model::{LumpedModel, MeshCoefficients, STATE_LEN, State};
 /// The map of one output sample.
 #[derive(Debug, Clone)]
 pub struct SampleMap {
-    /// `Phi_n`, row-major.
-    pub transition: [[f64; STATE_LEN]; STATE_LEN],
+    /// `Phi_n` by columns: `transition_columns[j] = Phi_n e_j` (column order vectorises the
+    /// product as ten scaled vector additions).
+    pub transition_columns: [State; STATE_LEN],
     /// `g_n`: the state change per unit torque forcing of `u''` (s^2).
     pub forcing_response: State,
     /// Coefficients at the sample instant (right-hand limit), for the outputs.
     pub coefficients: MeshCoefficients,
     /// Whether a cracked tooth is in contact during the sample (its map depends on the crack).
     pub touches_crack: bool,
+    /// Whether a cracked tooth is in contact at the sample instant.
+    pub cracked_in_contact: bool,
 }
 
 /// The maps of one period at one speed and sample rate.
@@ -91,17 +94,16 @@ impl TransitionTable {
         forcings[STATE_LEN] = 1.0;
         let (coefficients, touches_crack) =
             integrator.advance_columns(model, &span, &mut columns, &forcings);
-        let mut transition = [[0.0; STATE_LEN]; STATE_LEN];
-        for (j, column) in columns.iter().take(STATE_LEN).enumerate() {
-            for (i, row) in transition.iter_mut().enumerate() {
-                row[j] = column[i];
-            }
-        }
+        let mut transition_columns = [[0.0; STATE_LEN]; STATE_LEN];
+        transition_columns.copy_from_slice(&columns[..STATE_LEN]);
+        let cracked_in_contact = (0..coefficients.pairs_in_contact as usize)
+            .any(|p| model.pair_has_cracked_tooth(coefficients.pair_index[p]));
         SampleMap {
-            transition,
+            transition_columns,
             forcing_response: columns[STATE_LEN],
             coefficients,
             touches_crack,
+            cracked_in_contact,
         }
     }
 
@@ -159,13 +161,15 @@ impl TransitionTable {
     #[inline(always)]
     pub fn step(&self, index: usize, state: &mut State, forcing_mps2: f64) {
         let map = &self.maps[index];
-        let z = *state;
-        for (i, (row, g)) in map.transition.iter().zip(&map.forcing_response).enumerate() {
-            let mut acc = g * forcing_mps2;
-            for (a, x) in row.iter().zip(&z) {
-                acc += a * x;
-            }
-            state[i] = acc;
+        let mut next = [0.0; STATE_LEN];
+        for (n, g) in next.iter_mut().zip(&map.forcing_response) {
+            *n = g * forcing_mps2;
         }
+        for (column, &x) in map.transition_columns.iter().zip(state.iter()) {
+            for (n, a) in next.iter_mut().zip(column) {
+                *n += a * x;
+            }
+        }
+        *state = next;
     }
 }

@@ -1,0 +1,181 @@
+//! `gearbox_sim simulate` at the process boundary: the CSV contract, determinism (the same
+//! inputs give byte-identical output), and usage errors (exit code 2, message naming the flag,
+//! nothing on stdout).
+
+use std::process::Command;
+
+fn gearbox_sim() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_gearbox_sim"))
+}
+
+fn simulate(extra: &[&str]) -> std::process::Output {
+    gearbox_sim()
+        .args(["simulate", "--duration-s", "0.02", "--settling-s", "0.01"])
+        .args(extra)
+        .output()
+        .expect("runs")
+}
+
+#[test]
+fn csv_has_the_contract_columns_and_one_row_per_sample() {
+    let out = simulate(&["--crack-depth-m", "1.2e-3"]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let text = String::from_utf8(out.stdout).expect("utf-8");
+    let mut lines = text.lines();
+    let header: Vec<&str> = lines.next().expect("header").split(',').collect();
+    for column in [
+        "t_s",
+        "driver_x_m",
+        "driver_y_m",
+        "driven_x_m",
+        "driven_y_m",
+        "driver_accel_x_mps2",
+        "driver_accel_y_mps2",
+        "driven_accel_x_mps2",
+        "driven_accel_y_mps2",
+        "mesh_deflection_m",
+        "mesh_force_n",
+        "k_mesh_n_per_m",
+        "driver_angle_rad",
+        "driven_angle_rad",
+        "pairs_in_contact",
+        "crack_depth_m",
+        "load_torque_nm",
+    ] {
+        assert!(header.contains(&column), "missing column {column}");
+    }
+    let rows: Vec<Vec<f64>> = lines
+        .map(|l| l.split(',').map(|v| v.parse().expect("number")).collect())
+        .collect();
+    assert_eq!(rows.len(), 400, "0.02 s at 20 kHz");
+    assert!(rows.iter().all(|r| r.len() == header.len()));
+    let t = header.iter().position(|c| *c == "t_s").expect("t_s");
+    assert_eq!(rows[0][t], 0.0);
+    assert!((rows[399][t] - 399.0 / 20_000.0).abs() < 1e-12);
+    let depth = header
+        .iter()
+        .position(|c| *c == "crack_depth_m")
+        .expect("depth");
+    assert_eq!(rows[0][depth], 1.2e-3);
+}
+
+#[test]
+fn same_inputs_give_byte_identical_output() {
+    let flags = [
+        "--crack-depth-m",
+        "0.8e-3",
+        "--torque-step-nm",
+        "80",
+        "--torque-step-at-s",
+        "0.01",
+    ];
+    let a = simulate(&flags);
+    let b = simulate(&flags);
+    assert!(a.status.success());
+    assert_eq!(a.stdout, b.stdout);
+    let dir = tempfile::tempdir().expect("tempdir");
+    let path = dir.path().join("run.csv");
+    let c = simulate(&[&flags[..], &["--out", path.to_str().expect("utf-8")]].concat());
+    assert!(c.status.success());
+    assert!(c.stdout.is_empty());
+    assert_eq!(std::fs::read(&path).expect("written"), a.stdout);
+}
+
+#[test]
+fn reference_and_fast_agree_through_the_cli() {
+    let fast = simulate(&["--integrator", "fast"]);
+    let reference = simulate(&["--integrator", "reference"]);
+    let column = |out: &std::process::Output| -> Vec<f64> {
+        let text = String::from_utf8_lossy(&out.stdout).into_owned();
+        let mut lines = text.lines();
+        let header: Vec<String> = lines
+            .next()
+            .expect("header")
+            .split(',')
+            .map(str::to_owned)
+            .collect();
+        let i = header
+            .iter()
+            .position(|c| c == "driver_accel_y_mps2")
+            .expect("column");
+        lines
+            .map(|l| l.split(',').nth(i).expect("cell").parse().expect("number"))
+            .collect()
+    };
+    let (f, r) = (column(&fast), column(&reference));
+    let scale = r.iter().map(|x| x.abs()).fold(0.0, f64::max);
+    for (a, b) in f.iter().zip(&r) {
+        assert!((a - b).abs() < 1e-8 * scale);
+    }
+}
+
+#[test]
+fn bad_values_exit_2_naming_the_flag_with_empty_stdout() {
+    for (flags, needle) in [
+        (vec!["--duration-s", "-1"], "--duration-s"),
+        (vec!["--integrator", "euler"], "--integrator"),
+        (vec!["--crack-depth-m", "0.01"], "crack_depth_m"),
+        (vec!["--sample-rate-hz", "0"], "sample_rate_hz"),
+        (vec!["--load-torque-nm", "-5"], "load_torque_nm"),
+        (
+            vec![
+                "--crack-growth-to-m",
+                "0.01",
+                "--crack-growth-duration-s",
+                "1",
+            ],
+            "--crack-growth-to-m",
+        ),
+        (
+            vec!["--speed-ramp-to-rpm", "0", "--speed-ramp-s", "1"],
+            "--speed-ramp-to-rpm",
+        ),
+        (vec!["--plot", "x.jpg"], "--plot"),
+        (vec!["--no-such-flag"], "--no-such-flag"),
+    ] {
+        let out = simulate(&flags);
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{flags:?}: {stderr}");
+        assert!(out.stdout.is_empty(), "{flags:?} wrote to stdout");
+        assert!(stderr.contains(needle), "{flags:?}: {stderr}");
+    }
+}
+
+#[test]
+fn bench_prints_one_json_entry_per_mode() {
+    let out = gearbox_sim()
+        .args([
+            "bench",
+            "--format",
+            "json",
+            "--fast-duration-s",
+            "0.05",
+            "--reference-duration-s",
+            "0.01",
+            "--repeats",
+            "1",
+        ])
+        .output()
+        .expect("runs");
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let doc: serde_json::Value = serde_json::from_slice(&out.stdout).expect("json");
+    let modes = doc["modes"].as_array().expect("modes");
+    let names: Vec<&str> = modes
+        .iter()
+        .map(|m| m["integrator"].as_str().expect("name"))
+        .collect();
+    assert_eq!(names, ["fast", "reference"]);
+    for m in modes {
+        assert!(m["realtime_factor"].as_f64().expect("rtf") > 0.0);
+        assert!(m["setup_s"].as_f64().expect("setup") >= 0.0);
+        assert!(m["max_rel_error"].as_f64().expect("error") < 5e-4);
+    }
+}
