@@ -36,7 +36,7 @@ pub struct BenchArgs {
     #[arg(long, value_enum, default_value_t = BenchFormat::Table)]
     format: BenchFormat,
     /// Simulated seconds timed for the fast mode.
-    #[arg(long, value_name = "T", default_value_t = 20.0)]
+    #[arg(long, value_name = "T", default_value_t = 200.0)]
     fast_duration_s: f64,
     /// Simulated seconds timed for the reference mode.
     #[arg(long, value_name = "T", default_value_t = 1.0)]

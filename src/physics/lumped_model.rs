@@ -112,6 +112,8 @@ pub struct LumpedModel {
     mean_force_per_load_n_per_nm: f64,
     mean_stiffness_n_per_m: f64,
     jumps: JumpPhases,
+    /// 1/m_p, 1/m_g (1/kg): precomputed, the derivative is on the hot path.
+    inverse_mass_per_kg: [f64; 2],
 }
 
 impl LumpedModel {
@@ -160,6 +162,7 @@ impl LumpedModel {
             mean_force_per_load_n_per_nm: 1.0 / rg,
             mean_stiffness_n_per_m: 0.0,
             jumps: JumpPhases { fractions },
+            inverse_mass_per_kg: [1.0 / dynamics.driver_mass_kg, 1.0 / dynamics.driven_mass_kg],
             params: dynamics.clone(),
             mesh,
         };
@@ -289,8 +292,7 @@ impl LumpedModel {
         let p = &self.params;
         let kb = p.bearing_stiffness_n_per_m;
         let cb = p.bearing_damping_n_s_per_m;
-        let inv_mp = 1.0 / p.driver_mass_kg;
-        let inv_mg = 1.0 / p.driven_mass_kg;
+        let [inv_mp, inv_mg] = self.inverse_mass_per_kg;
         let g = &c.force_gain_per_kg;
         [
             z[5],

@@ -455,6 +455,14 @@ impl DynamicsSimulator {
 
     /// Produces the sample at the current instant and advances to the next.
     pub fn next_sample(&mut self) -> Result<DynamicsSample, PhysicsError> {
+        let mut sample = DynamicsSample::default();
+        self.next_sample_into(&mut sample)?;
+        Ok(sample)
+    }
+
+    /// [`Self::next_sample`] writing into `slot` (no copy of the sample on the hot path).
+    #[inline]
+    pub fn next_sample_into(&mut self, slot: &mut DynamicsSample) -> Result<(), PhysicsError> {
         if self.sample_index >= self.inputs_fixed_until {
             self.read_inputs()?;
         }
@@ -502,9 +510,9 @@ impl DynamicsSimulator {
         if periods != self.tooth_base_periods {
             self.update_tooth_base(periods);
         }
-        let sample = self.output(&z, &coefficients, cracked, phase, periods);
+        self.output(slot, &z, &coefficients, cracked, phase, periods);
         self.sample_index += 1;
-        Ok(sample)
+        Ok(())
     }
 
     /// Tooth numbers of pair 0 of the phase frame after `periods` periods.
@@ -536,17 +544,18 @@ impl DynamicsSimulator {
     #[inline]
     fn output(
         &self,
+        slot: &mut DynamicsSample,
         z: &State,
         c: &MeshCoefficients,
         cracked: bool,
         phase: f64,
         periods: i64,
-    ) -> DynamicsSample {
+    ) {
         let a = self.model.derivative(c, z, self.forcing_mps2);
         let newest = self.teeth_of(c.pair_index[0]);
         let older = self.teeth_of(c.pair_index[1]);
         let driver_angle = periods as f64 * self.period_angle_rad + phase;
-        DynamicsSample {
+        *slot = DynamicsSample {
             time_s: self.time_of(self.sample_index),
             driver_displacement_m: [z[DRIVER_X], z[DRIVER_Y]],
             driven_displacement_m: [z[DRIVEN_X], z[DRIVEN_Y]],
@@ -571,7 +580,7 @@ impl DynamicsSimulator {
             cracked_pair_in_contact: cracked,
             crack_depth_m: self.crack_depth_m,
             load_torque_nm: self.load_torque_nm,
-        }
+        };
     }
 }
 
@@ -579,7 +588,7 @@ impl DynamicsSimulator {
     /// Fills `out` with the next samples.
     pub fn fill(&mut self, out: &mut [DynamicsSample]) -> Result<(), PhysicsError> {
         for slot in out {
-            *slot = self.next_sample()?;
+            self.next_sample_into(slot)?;
         }
         Ok(())
     }
