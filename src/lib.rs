@@ -17,3 +17,4 @@ pub mod report;
 pub mod ros;
 pub mod sensor;
 pub mod signal;
+pub mod sim;

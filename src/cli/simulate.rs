@@ -12,10 +12,14 @@ use clap::Args;
 
 use super::ConfigArgs;
 use crate::config::GearboxConfig;
+use crate::physics::GearSide;
 use crate::physics::{
     DynamicsSample, DynamicsSimulator, InputSchedule, IntegratorMode, PhysicsError, Profile,
 };
 use crate::report::plot::{Chart, PlotError, Series, draw_charts};
+use crate::sensor::SensorSample;
+use crate::sim::{Block, Gearbox, interpolate_sample};
+use std::collections::VecDeque;
 
 /// Flags of `gearbox_sim simulate`.
 #[derive(Debug, Args)]
@@ -112,6 +116,14 @@ pub struct SimulateArgs {
         requires = "torque_step_nm"
     )]
     torque_step_at_s: Option<f64>,
+    /// Accelerometer preset on the fitted sensors (iis3dwb, adxl1002, ideal), or `none` for the
+    /// model's own outputs only (default: none; `sensor.*` of the params file otherwise
+    /// applies).
+    #[arg(long, value_name = "PRESET|none")]
+    sensor: Option<String>,
+    /// Seed of the sensors' random draws (overrides `seed` of the file).
+    #[arg(long, value_name = "N")]
+    seed: Option<u64>,
     /// CSV file to write (stdout when absent).
     #[arg(long, value_name = "FILE.csv")]
     out: Option<PathBuf>,
@@ -129,6 +141,9 @@ pub enum SimulateCommandError {
     /// The physics rejected an input.
     #[error(transparent)]
     Physics(#[from] PhysicsError),
+    /// The engine (sensors, features) rejected the configuration.
+    #[error(transparent)]
+    Engine(#[from] crate::sim::SimError),
     /// A flag value is not acceptable.
     #[error("{flag} {value}: {reason}")]
     Flag {
@@ -235,6 +250,23 @@ pub fn plan(args: &SimulateArgs) -> Result<SimulationPlan, SimulateCommandError>
             &ParamValue::Integer(i64::from(m)),
             &ValueSource::CommandLine,
         )?;
+    }
+    match args.sensor.as_deref() {
+        None | Some("none") => {
+            config.sensors.driver.enabled = false;
+            config.sensors.driven.enabled = false;
+        }
+        Some(name) => {
+            let preset = name
+                .parse::<crate::sensor::SensorPreset>()
+                .map_err(|e| flag_error("--sensor", name, &format!("{e} (or none)")))?;
+            config.sensors.driver.enabled = true;
+            config.sensors.driver.preset = preset;
+            config.sensors.driven.preset = preset;
+        }
+    }
+    if let Some(seed) = args.seed {
+        config.sensors.seed = seed;
     }
     args.config.apply_overrides(&mut config, &extra)?;
     if !(args.duration_s.is_finite() && args.duration_s > 0.0 && args.duration_s <= 1e6) {
@@ -387,10 +419,29 @@ struct PlotBuffer {
 /// Runs the command.
 pub fn run(args: &SimulateArgs, out: &mut dyn Write) -> Result<(), SimulateCommandError> {
     let plan = plan(args)?;
-    let mut sim = plan.config.dynamics_simulator(plan.schedule.clone())?;
-    let fs = plan.config.simulation.sample_rate_hz;
-    let progress = progress_bar(plan.samples);
-    sim.settle()?;
+    let mut engine = Gearbox::new(&plan.config, plan.schedule.clone())?;
+    let fitted: Vec<GearSide> = [GearSide::Driver, GearSide::Driven]
+        .into_iter()
+        .filter(|&side| engine.sensor(side).is_some())
+        .collect();
+    let model_rate = engine.model_rate_hz();
+    // Rows follow the sensors' clock when sensors are fitted (their output data rate may not be
+    // the model's, e.g. the IIS3DWB's 26.667 kHz): model columns are then interpolated.
+    let row_rate = match fitted.first() {
+        Some(&side) => engine.sensor_rate_hz(side).unwrap_or(model_rate),
+        None => model_rate,
+    };
+    if let [a, b] = fitted[..]
+        && engine.sensor_rate_hz(a) != engine.sensor_rate_hz(b)
+    {
+        return Err(flag_error(
+            "--sensor",
+            args.sensor.as_deref().unwrap_or("(params file)"),
+            "both fitted sensors must have the same output data rate for one CSV",
+        ));
+    }
+    let rows = (args.duration_s * row_rate).round() as u64;
+    let progress = progress_bar(rows);
     let mut file_out;
     let sink: &mut dyn Write = match &args.out {
         Some(path) => {
@@ -399,33 +450,91 @@ pub fn run(args: &SimulateArgs, out: &mut dyn Write) -> Result<(), SimulateComma
         }
         None => out,
     };
-    writeln!(sink, "{}", COLUMNS.join(","))?;
+    let mut header = COLUMNS.join(",");
+    for side in &fitted {
+        for axis in ["x", "y", "z"] {
+            header.push_str(&format!(",sensor_{}_accel_{axis}_mps2", side.as_str()));
+        }
+    }
+    writeln!(sink, "{header}")?;
     let mut plot = args.plot.as_ref().map(|_| PlotBuffer {
         time: Vec::new(),
         accel: Vec::new(),
-        time_limit: (0.1 * fs).ceil() as usize,
+        time_limit: (0.1 * row_rate).ceil() as usize,
         accel_limit: 1 << 18,
     });
-    let batch = ((0.01 * fs).round() as usize).max(1);
-    let mut buffer = vec![DynamicsSample::default(); batch];
-    let mut line = String::with_capacity(512);
+    let batch = ((0.01 * model_rate).round() as usize).max(1);
+    let mut block = Block::default();
+    let mut line = String::with_capacity(640);
     let mut written = 0u64;
-    while written < plan.samples {
-        let n = batch.min((plan.samples - written) as usize);
-        sim.fill(&mut buffer[..n])?;
-        for s in &buffer[..n] {
-            write_row(&mut line, s, sim.model().driver_torque_nm(s.load_torque_nm));
-            sink.write_all(line.as_bytes())?;
-            if let Some(p) = &mut plot {
-                if p.time.len() < p.time_limit {
-                    p.time.push((s.time_s, s.driver_accel_mps2[1]));
-                }
-                if p.accel.len() < p.accel_limit {
-                    p.accel.push(s.driver_accel_mps2[1]);
+    let mut pending_model: VecDeque<DynamicsSample> = VecDeque::new();
+    let mut pending_sensor: [VecDeque<SensorSample>; 2] = [VecDeque::new(), VecDeque::new()];
+    while written < rows {
+        block.clear();
+        engine.advance(batch, &mut block)?;
+        let model_now = engine.dynamics().model();
+        let mut emit = |s: &DynamicsSample, sensors: &[SensorSample]| -> std::io::Result<()> {
+            write_row(&mut line, s, model_now.driver_torque_nm(s.load_torque_nm));
+            line.pop();
+            for sample in sensors {
+                for v in sample.accel_mps2 {
+                    line.push_str(&format!(",{v:e}"));
                 }
             }
+            line.push('\n');
+            if let Some(p) = &mut plot {
+                let a_y = sensors
+                    .first()
+                    .map_or(s.driver_accel_mps2[1], |x| x.accel_mps2[1]);
+                if p.time.len() < p.time_limit {
+                    p.time.push((s.time_s, a_y));
+                }
+                if p.accel.len() < p.accel_limit {
+                    p.accel.push(a_y);
+                }
+            }
+            sink.write_all(line.as_bytes())
+        };
+        if fitted.is_empty() {
+            for s in &block.model {
+                if written == rows {
+                    break;
+                }
+                emit(s, &[])?;
+                written += 1;
+            }
+        } else {
+            pending_model.extend(block.model.drain(..));
+            for &side in &fitted {
+                let i = side_index(side);
+                pending_sensor[i].extend(block.sensors[i].drain(..));
+            }
+            let primary = side_index(fitted[0]);
+            while written < rows {
+                let Some(t) = pending_sensor[primary].front().map(|s| s.time_s) else {
+                    break;
+                };
+                // Drop model samples that no later sensor instant needs.
+                while pending_model.len() >= 2 && pending_model[1].time_s <= t {
+                    pending_model.pop_front();
+                }
+                let (Some(a), Some(b)) = (pending_model.front(), pending_model.get(1)) else {
+                    break;
+                };
+                let w = (t - a.time_s) / (b.time_s - a.time_s);
+                let model = if w.abs() < 1e-9 {
+                    *a
+                } else {
+                    interpolate_sample(a, b, w)
+                };
+                let sensors: Vec<SensorSample> = fitted
+                    .iter()
+                    .filter_map(|&side| pending_sensor[side_index(side)].pop_front())
+                    .collect();
+                emit(&model, &sensors)?;
+                written += 1;
+            }
         }
-        written += n as u64;
         if let Some(bar) = &progress {
             bar.set_position(written);
         }
@@ -434,11 +543,18 @@ pub fn run(args: &SimulateArgs, out: &mut dyn Write) -> Result<(), SimulateComma
     if let Some(bar) = progress {
         bar.finish_and_clear();
     }
-    report_fallback(&sim);
+    report_fallback(engine.dynamics());
     if let (Some(path), Some(p)) = (&args.plot, plot) {
-        draw(path, &plan.config, &p, fs)?;
+        draw(path, &plan.config, &p, row_rate)?;
     }
     Ok(())
+}
+
+fn side_index(side: GearSide) -> usize {
+    match side {
+        GearSide::Driver => 0,
+        GearSide::Driven => 1,
+    }
 }
 
 fn report_fallback(sim: &DynamicsSimulator) {

@@ -19,6 +19,7 @@ use crate::physics::{
     GearSide, InputSchedule, IntegratorMode, LumpedModel, MaterialParams, PairGeometry,
     PhysicsError, RootModel, SimulationParams, ToothCrack,
 };
+use crate::sensor::{AccelerometerConfig, Axis, Mounting, SensorPreset, SignedAxis};
 
 /// The fully qualified node name the command-line tools read params files for.
 pub const DEFAULT_NODE_NAME: &str = "/gearbox_sim";
@@ -131,6 +132,99 @@ impl OperatingPoint {
     }
 }
 
+/// One accelerometer on a bearing housing.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SensorSettings {
+    /// Whether the sensor is fitted (default: true at the driver, false at the driven gear).
+    pub enabled: bool,
+    /// Datasheet preset (default: adxl1002, whose 20 kHz output rate keeps the mesh lines and
+    /// sidebands on spectral bins of a whole-revolution window).
+    pub preset: SensorPreset,
+    /// White-noise density, m/s^2/sqrt(Hz); `None` takes the preset's (default: None).
+    pub noise_density_mps2_per_sqrt_hz: Option<f64>,
+    /// Sensor axes of the model's x, y, z (default: +x,+y,+z).
+    pub mounting: Mounting,
+    /// Gravity on the sensor's +z axis, as REP-145 specifies for a sensor whose z points up;
+    /// only where the preset senses gravity (default: true).
+    pub gravity: bool,
+}
+
+impl SensorSettings {
+    fn fitted(enabled: bool) -> Self {
+        Self {
+            enabled,
+            preset: SensorPreset::Adxl1002,
+            noise_density_mps2_per_sqrt_hz: None,
+            mounting: Mounting::default(),
+            gravity: true,
+        }
+    }
+
+    /// The accelerometer model's configuration: the preset's datasheet values with these
+    /// settings applied.
+    pub fn accelerometer_config(&self) -> AccelerometerConfig {
+        let mut config = AccelerometerConfig::from_preset(self.preset);
+        config.enabled = self.enabled;
+        if let Some(density) = self.noise_density_mps2_per_sqrt_hz {
+            config.noise_density_mps2_per_sqrt_hz = density;
+        }
+        config.mounting = self.mounting;
+        config.gravity.enabled &= self.gravity;
+        config
+    }
+}
+
+/// The accelerometers and their random seed.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SensorsConfig {
+    /// At the driver's bearing (`sensor.driver.*`).
+    pub driver: SensorSettings,
+    /// At the driven gear's bearing (`sensor.driven.*`).
+    pub driven: SensorSettings,
+    /// Seed of every random draw of the sensors (default: 0): same seed, same samples.
+    pub seed: u64,
+}
+
+impl Default for SensorsConfig {
+    fn default() -> Self {
+        Self {
+            driver: SensorSettings::fitted(true),
+            driven: SensorSettings::fitted(false),
+            seed: 0,
+        }
+    }
+}
+
+impl SensorsConfig {
+    /// One sensor's settings.
+    pub fn side(&self, side: GearSide) -> &SensorSettings {
+        match side {
+            GearSide::Driver => &self.driver,
+            GearSide::Driven => &self.driven,
+        }
+    }
+}
+
+/// How the fault features are computed from the sensor signal.
+#[derive(Debug, Clone, PartialEq)]
+pub struct FeaturesSettings {
+    /// Window length in revolutions of the cracked gear, so that mesh lines and sidebands fall
+    /// on spectral bins (default: 32, i.e. 0.8 s for the seed pair).
+    pub window_revolutions: u32,
+    /// The sensor axis the features are computed on (default: y, the line of action with the
+    /// default mounting).
+    pub axis: Axis,
+}
+
+impl Default for FeaturesSettings {
+    fn default() -> Self {
+        Self {
+            window_revolutions: 32,
+            axis: Axis::Y,
+        }
+    }
+}
+
 /// ROS-node settings that the offline tools ignore.
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct NodeSettings {
@@ -153,6 +247,10 @@ pub struct GearboxConfig {
     pub dynamics: DynamicsParams,
     /// Dynamics run settings (`simulation.*`).
     pub simulation: SimulationParams,
+    /// Accelerometers (`seed`, `sensor.*`).
+    pub sensors: SensorsConfig,
+    /// Fault features (`features.*`).
+    pub features: FeaturesSettings,
     /// Node settings (`use_sim_time`).
     pub node: NodeSettings,
 }
@@ -610,6 +708,177 @@ pub static PARAMETERS: &[ParamSpec] = &[
         "A scheduled crack depth is applied once it moved this far, m (default: 1e-6)"
     ),
     ParamSpec {
+        name: "seed",
+        kind: ParamKind::Integer,
+        description: "Seed of the sensors' random draws; same seed, same samples (default: 0)",
+        mutability: Mutability::StartupOnly,
+        get: |c| ParamValue::Integer(c.sensors.seed as i64),
+        set: |c, v| {
+            let x = v.as_i64().ok_or_else(|| type_error(ParamKind::Integer))?;
+            c.sensors.seed = u64::try_from(x).map_err(|_| format!("{x} is negative"))?;
+            Ok(())
+        },
+    },
+    ParamSpec {
+        name: "sensor.driver.enabled",
+        kind: ParamKind::Bool,
+        description: "Accelerometer fitted at the driver's bearing (default: true)",
+        mutability: Mutability::StartupOnly,
+        get: |c| ParamValue::Bool(c.sensors.driver.enabled),
+        set: |c, v| {
+            c.sensors.driver.enabled = v.as_bool().ok_or_else(|| type_error(ParamKind::Bool))?;
+            Ok(())
+        },
+    },
+    ParamSpec {
+        name: "sensor.driver.preset",
+        kind: ParamKind::String,
+        description: "Sensor preset: iis3dwb, adxl1002 or ideal (default: adxl1002)",
+        mutability: Mutability::StartupOnly,
+        get: |c| ParamValue::String(c.sensors.driver.preset.name().to_owned()),
+        set: |c, v| {
+            let text = v.as_str().ok_or_else(|| type_error(ParamKind::String))?;
+            c.sensors.driver.preset = text.parse::<SensorPreset>().map_err(|e| e.to_string())?;
+            Ok(())
+        },
+    },
+    ParamSpec {
+        name: "sensor.driver.noise_density_mps2_per_sqrt_hz",
+        kind: ParamKind::Double,
+        description: "White-noise density, m/s^2/sqrt(Hz) (default: the preset's; adxl1002 2.45e-4)",
+        mutability: Mutability::Runtime,
+        get: |c| {
+            ParamValue::Double(
+                c.sensors
+                    .driver
+                    .accelerometer_config()
+                    .noise_density_mps2_per_sqrt_hz,
+            )
+        },
+        set: |c, v| {
+            let x = v.as_f64().ok_or_else(|| type_error(ParamKind::Double))?;
+            if !(x.is_finite() && (0.0..=1.0).contains(&x)) {
+                return Err(format!("{x} is outside 0..1 m/s^2/sqrt(Hz)"));
+            }
+            c.sensors.driver.noise_density_mps2_per_sqrt_hz = Some(x);
+            Ok(())
+        },
+    },
+    ParamSpec {
+        name: "sensor.driver.mounting",
+        kind: ParamKind::String,
+        description: "Sensor axes of the model's x, y, z, e.g. \"+x,+y,+z\" (a rotation: signed permutation, determinant +1) (default: +x,+y,+z)",
+        mutability: Mutability::StartupOnly,
+        get: |c| ParamValue::String(mounting_text(&c.sensors.driver.mounting)),
+        set: |c, v| {
+            let text = v.as_str().ok_or_else(|| type_error(ParamKind::String))?;
+            c.sensors.driver.mounting = parse_mounting(text)?;
+            Ok(())
+        },
+    },
+    ParamSpec {
+        name: "sensor.driver.gravity",
+        kind: ParamKind::Bool,
+        description: "Add gravity (+g on sensor z, REP-145) where the preset senses it (default: true)",
+        mutability: Mutability::StartupOnly,
+        get: |c| ParamValue::Bool(c.sensors.driver.gravity),
+        set: |c, v| {
+            c.sensors.driver.gravity = v.as_bool().ok_or_else(|| type_error(ParamKind::Bool))?;
+            Ok(())
+        },
+    },
+    ParamSpec {
+        name: "sensor.driven.enabled",
+        kind: ParamKind::Bool,
+        description: "Accelerometer fitted at the driven's bearing (default: false)",
+        mutability: Mutability::StartupOnly,
+        get: |c| ParamValue::Bool(c.sensors.driven.enabled),
+        set: |c, v| {
+            c.sensors.driven.enabled = v.as_bool().ok_or_else(|| type_error(ParamKind::Bool))?;
+            Ok(())
+        },
+    },
+    ParamSpec {
+        name: "sensor.driven.preset",
+        kind: ParamKind::String,
+        description: "Sensor preset: iis3dwb, adxl1002 or ideal (default: adxl1002)",
+        mutability: Mutability::StartupOnly,
+        get: |c| ParamValue::String(c.sensors.driven.preset.name().to_owned()),
+        set: |c, v| {
+            let text = v.as_str().ok_or_else(|| type_error(ParamKind::String))?;
+            c.sensors.driven.preset = text.parse::<SensorPreset>().map_err(|e| e.to_string())?;
+            Ok(())
+        },
+    },
+    ParamSpec {
+        name: "sensor.driven.noise_density_mps2_per_sqrt_hz",
+        kind: ParamKind::Double,
+        description: "White-noise density, m/s^2/sqrt(Hz) (default: the preset's; adxl1002 2.45e-4)",
+        mutability: Mutability::Runtime,
+        get: |c| {
+            ParamValue::Double(
+                c.sensors
+                    .driven
+                    .accelerometer_config()
+                    .noise_density_mps2_per_sqrt_hz,
+            )
+        },
+        set: |c, v| {
+            let x = v.as_f64().ok_or_else(|| type_error(ParamKind::Double))?;
+            if !(x.is_finite() && (0.0..=1.0).contains(&x)) {
+                return Err(format!("{x} is outside 0..1 m/s^2/sqrt(Hz)"));
+            }
+            c.sensors.driven.noise_density_mps2_per_sqrt_hz = Some(x);
+            Ok(())
+        },
+    },
+    ParamSpec {
+        name: "sensor.driven.mounting",
+        kind: ParamKind::String,
+        description: "Sensor axes of the model's x, y, z, e.g. \"+x,+y,+z\" (a rotation: signed permutation, determinant +1) (default: +x,+y,+z)",
+        mutability: Mutability::StartupOnly,
+        get: |c| ParamValue::String(mounting_text(&c.sensors.driven.mounting)),
+        set: |c, v| {
+            let text = v.as_str().ok_or_else(|| type_error(ParamKind::String))?;
+            c.sensors.driven.mounting = parse_mounting(text)?;
+            Ok(())
+        },
+    },
+    ParamSpec {
+        name: "sensor.driven.gravity",
+        kind: ParamKind::Bool,
+        description: "Add gravity (+g on sensor z, REP-145) where the preset senses it (default: true)",
+        mutability: Mutability::StartupOnly,
+        get: |c| ParamValue::Bool(c.sensors.driven.gravity),
+        set: |c, v| {
+            c.sensors.driven.gravity = v.as_bool().ok_or_else(|| type_error(ParamKind::Bool))?;
+            Ok(())
+        },
+    },
+    count_param!(
+        "features.window_revolutions",
+        features.window_revolutions,
+        StartupOnly,
+        "Feature window in revolutions of the cracked gear (default: 32)"
+    ),
+    ParamSpec {
+        name: "features.axis",
+        kind: ParamKind::String,
+        description: "Sensor axis the features are computed on: x, y or z (default: y)",
+        mutability: Mutability::StartupOnly,
+        get: |c| ParamValue::String(axis_name(c.features.axis).to_owned()),
+        set: |c, v| {
+            let text = v.as_str().ok_or_else(|| type_error(ParamKind::String))?;
+            c.features.axis = match text {
+                "x" => Axis::X,
+                "y" => Axis::Y,
+                "z" => Axis::Z,
+                other => return Err(format!("`{other}` is not one of: x, y, z")),
+            };
+            Ok(())
+        },
+    },
+    ParamSpec {
         name: "use_sim_time",
         kind: ParamKind::Bool,
         description: "Take time from /clock (default: false)",
@@ -621,6 +890,36 @@ pub static PARAMETERS: &[ParamSpec] = &[
         },
     },
 ];
+
+fn axis_name(axis: Axis) -> &'static str {
+    match axis {
+        Axis::X => "x",
+        Axis::Y => "y",
+        Axis::Z => "z",
+    }
+}
+
+fn mounting_text(mounting: &Mounting) -> String {
+    mounting
+        .model_to_sensor
+        .iter()
+        .map(|a| a.to_string())
+        .collect::<Vec<_>>()
+        .join(",")
+}
+
+fn parse_mounting(text: &str) -> Result<Mounting, String> {
+    let axes: Vec<SignedAxis> = text
+        .split(',')
+        .map(|part| part.parse::<SignedAxis>().map_err(|e| e.to_string()))
+        .collect::<Result<_, _>>()?;
+    let model_to_sensor: [SignedAxis; 3] = axes
+        .try_into()
+        .map_err(|_| format!("`{text}` must name three axes, e.g. +x,+y,+z"))?;
+    let mounting = Mounting { model_to_sensor };
+    mounting.validate().map_err(|e| e.to_string())?;
+    Ok(mounting)
+}
 
 /// Looks a parameter up by name.
 pub fn param_spec(name: &str) -> Option<&'static ParamSpec> {
@@ -828,6 +1127,21 @@ impl GearboxConfig {
                     ),
                 ));
             }
+        }
+        for side in [GearSide::Driver, GearSide::Driven] {
+            let settings = self.sensors.side(side);
+            if settings.enabled {
+                settings
+                    .accelerometer_config()
+                    .validate()
+                    .map_err(|e| invalid(&format!("sensor.{}", side.as_str()), e.to_string()))?;
+            }
+        }
+        if self.features.window_revolutions == 0 || self.features.window_revolutions > 10_000 {
+            return Err(invalid(
+                "features.window_revolutions",
+                format!("{} is outside 1..10000", self.features.window_revolutions),
+            ));
         }
         if crack.second_tooth >= 0
             && crack.second_gear == crack.gear

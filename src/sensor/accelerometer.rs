@@ -155,6 +155,17 @@ impl Accelerometer {
         }
     }
 
+    /// Changes the white-noise density while the sensor runs (e.g. a ROS parameter set); the
+    /// next output sample uses it. On error nothing changes.
+    pub fn set_noise_density_mps2_per_sqrt_hz(&mut self, density: f64) -> Result<(), SensorError> {
+        let mut config = self.config.clone();
+        config.noise_density_mps2_per_sqrt_hz = density;
+        config.validate()?;
+        self.white_sigma_mps2 = config.noise_sigma_mps2();
+        self.config = config;
+        Ok(())
+    }
+
     /// Per-sample white-noise sigma, m/s^2 (density x sqrt(bandwidth)); sigma^2 goes on the
     /// IMU covariance diagonal.
     pub fn noise_sigma_mps2(&self) -> f64 {
