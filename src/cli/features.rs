@@ -45,7 +45,7 @@ pub struct FeaturesArgs {
     #[arg(long, value_name = "NAME")]
     angle_column: Option<String>,
     /// Constant shaft frequency of the tracked gear, Hz, for recordings without an angle column.
-    #[arg(long, value_name = "F")]
+    #[arg(long, value_name = "F", allow_negative_numbers = true)]
     shaft_hz: Option<f64>,
     /// Window length in revolutions of the tracked gear.
     #[arg(long, value_name = "N", default_value_t = 32)]
