@@ -298,3 +298,43 @@ fn severed_tooth_is_an_error() {
             .is_err()
     );
 }
+
+/// The tabulated engine (what the dynamics uses) interpolates the exact one to ~1e-10, healthy
+/// and cracked, on both crack cases, and after a crack change.
+#[test]
+fn tabulated_stiffness_matches_exact() {
+    for depth in [0.0, 0.8e-3, 1.6e-3, 2.4e-3] {
+        let cracks = [
+            driven_crack(depth),
+            ToothCrack::uniform(GearSide::Driver, 3, 1.0e-3, 50.0),
+        ];
+        let exact = engine_with(&cracks, Quadrature::default());
+        let mut tabulated = engine_with(&cracks, Quadrature::default());
+        tabulated.tabulate();
+        assert!(tabulated.is_tabulated());
+        for s in positions(&exact, 997) {
+            for pair in [0, 1, 3] {
+                let (a, b) = (
+                    exact.pair_stiffness_n_per_m(pair, s),
+                    tabulated.pair_stiffness_n_per_m(pair, s),
+                );
+                assert!(
+                    ((a - b) / a).abs() < 1e-9,
+                    "q0 = {depth}, pair {pair}, s = {s}: {}",
+                    (a - b) / a
+                );
+            }
+        }
+    }
+    let mut tabulated = engine_with(&[driven_crack(0.5e-3)], Quadrature::default());
+    tabulated.tabulate();
+    tabulated.set_cracks(&[driven_crack(2.0e-3)]).unwrap();
+    let exact = engine_with(&[driven_crack(2.0e-3)], Quadrature::default());
+    for s in positions(&exact, 101) {
+        let (a, b) = (
+            exact.pair_stiffness_n_per_m(0, s),
+            tabulated.pair_stiffness_n_per_m(0, s),
+        );
+        assert!(((a - b) / a).abs() < 1e-9);
+    }
+}

@@ -124,7 +124,9 @@ impl LumpedModel {
         cracks: &[ToothCrack],
         dynamics: &DynamicsParams,
     ) -> Result<Self, PhysicsError> {
-        let mesh = MeshStiffness::new(gears, material, cracks, Quadrature::default())?;
+        let mut mesh = MeshStiffness::new(gears, material, cracks, Quadrature::default())?;
+        // The integrators evaluate the stiffness several times per step: interpolate.
+        mesh.tabulate();
         Self::from_mesh(mesh, dynamics)
     }
 

@@ -73,6 +73,58 @@ struct CrackedTooth {
     crack: ToothCrack,
     /// One section table per face-width strip.
     strips: Vec<SectionMoments>,
+    /// Tooth compliance on the LOA grid, when the engine is tabulated.
+    table: Option<ComplianceTable>,
+}
+
+/// A tooth's compliance (beam + foundation, m/N) on a uniform grid of LOA positions covering
+/// the path of contact, read by 4-point Lagrange interpolation. The dynamics evaluates the
+/// stiffness millions of times per simulated second; this makes each evaluation a few
+/// multiplications instead of a partial quadrature (relative error ~1e-11, see the test
+/// `tabulated_stiffness_matches_exact`).
+#[derive(Debug, Clone)]
+struct ComplianceTable {
+    start_m: f64,
+    inverse_step_per_m: f64,
+    values: Vec<f64>,
+}
+
+impl ComplianceTable {
+    /// Intervals over the path of contact.
+    const INTERVALS: usize = 2048;
+    /// Extra nodes on each side, so the 4-point stencil never leaves the table.
+    const PADDING: usize = 2;
+
+    fn build(from_m: f64, to_m: f64, compliance: impl Fn(f64) -> f64) -> Self {
+        let step = (to_m - from_m) / Self::INTERVALS as f64;
+        let start_m = from_m - Self::PADDING as f64 * step;
+        let values = (0..=Self::INTERVALS + 2 * Self::PADDING)
+            .map(|i| compliance(start_m + i as f64 * step))
+            .collect();
+        Self {
+            start_m,
+            inverse_step_per_m: 1.0 / step,
+            values,
+        }
+    }
+
+    #[inline]
+    fn at(&self, position_m: f64) -> f64 {
+        let x = (position_m - self.start_m) * self.inverse_step_per_m;
+        let last = self.values.len() - 3;
+        let i = (x.floor() as isize).clamp(1, last as isize) as usize;
+        let t = x - i as f64;
+        let [a, b, c, d] = [
+            self.values[i - 1],
+            self.values[i],
+            self.values[i + 1],
+            self.values[i + 2],
+        ];
+        // Cubic Lagrange through nodes -1, 0, 1, 2.
+        let (tm1, tp1, tm2) = (t - 1.0, t + 1.0, t - 2.0);
+        -a * t * tm1 * tm2 / 6.0 + b * tp1 * tm1 * tm2 / 2.0 - c * tp1 * t * tm2 / 2.0
+            + d * tp1 * t * tm1 / 6.0
+    }
 }
 
 /// The mesh-stiffness engine of one gear pair with its cracks.
@@ -89,6 +141,8 @@ pub struct MeshStiffness {
     cracks: Vec<CrackedTooth>,
     /// The tooth whose pair's entry into contact is angle 0 of a revolution table.
     reference: (GearSide, u32),
+    /// Healthy tooth compliances on the LOA grid ([driver, driven]), when tabulated.
+    healthy_tables: Option<[ComplianceTable; 2]>,
 }
 
 impl MeshStiffness {
@@ -123,9 +177,40 @@ impl MeshStiffness {
             foundation,
             cracks: Vec::new(),
             reference: (GearSide::Driven, 0),
+            healthy_tables: None,
         };
         engine.set_cracks(cracks)?;
         Ok(engine)
+    }
+
+    /// Tabulates every tooth's compliance over the path of contact (and every crack set later),
+    /// so that [`Self::pair_stiffness_n_per_m`] interpolates instead of integrating: what the
+    /// dynamics wants. The stiffness tables of the CLI stay exact (untabulated).
+    pub fn tabulate(&mut self) {
+        let tables = [GearSide::Driver, GearSide::Driven]
+            .map(|side| self.build_table(|s| self.exact_tooth_compliance_m_per_n(side, None, s)));
+        self.healthy_tables = Some(tables);
+        let mut cracks = std::mem::take(&mut self.cracks);
+        for cracked in &mut cracks {
+            cracked.table = Some(self.cracked_table(cracked));
+        }
+        self.cracks = cracks;
+    }
+
+    /// Whether [`Self::tabulate`] is in effect.
+    pub fn is_tabulated(&self) -> bool {
+        self.healthy_tables.is_some()
+    }
+
+    fn build_table(&self, compliance: impl Fn(f64) -> f64) -> ComplianceTable {
+        let g = &self.geometry;
+        ComplianceTable::build(g.contact_start_m, g.contact_end_m, compliance)
+    }
+
+    fn cracked_table(&self, cracked: &CrackedTooth) -> ComplianceTable {
+        self.build_table(|s| {
+            self.exact_tooth_compliance_m_per_n(cracked.crack.gear, Some(cracked), s)
+        })
     }
 
     /// Replaces the cracks (the fast path when a crack grows while the simulation runs: only the
@@ -144,7 +229,11 @@ impl MeshStiffness {
                     crack.gear.as_str()
                 )));
             }
-            built.push(self.build_cracked_tooth(crack));
+            let mut cracked = self.build_cracked_tooth(crack);
+            if self.healthy_tables.is_some() {
+                cracked.table = Some(self.cracked_table(&cracked));
+            }
+            built.push(cracked);
         }
         self.reference = cracks
             .first()
@@ -225,6 +314,7 @@ impl MeshStiffness {
         CrackedTooth {
             crack: crack.clone(),
             strips,
+            table: None,
         }
     }
 
@@ -298,15 +388,32 @@ impl MeshStiffness {
         }
     }
 
-    /// Compliance (m/N) of one tooth at LOA position `s`: beam (strips in parallel) + foundation.
+    /// Compliance (m/N) of one tooth at LOA position `s`: beam (strips in parallel) + foundation,
+    /// from the tables when tabulated.
     #[inline]
     fn tooth_compliance_m_per_n(&self, side: GearSide, tooth: u32, position_m: f64) -> f64 {
+        let cracked = self.cracked_tooth(side, tooth);
+        if let Some(tables) = &self.healthy_tables {
+            return match cracked.and_then(|c| c.table.as_ref()) {
+                Some(table) => table.at(position_m),
+                None => tables[Self::side_index(side)].at(position_m),
+            };
+        }
+        self.exact_tooth_compliance_m_per_n(side, cracked, position_m)
+    }
+
+    fn exact_tooth_compliance_m_per_n(
+        &self,
+        side: GearSide,
+        cracked: Option<&CrackedTooth>,
+        position_m: f64,
+    ) -> f64 {
         let a1 = self.geometry.load_angle_rad(side, position_m);
         let w = self.geometry.face_width_m;
         let index = Self::side_index(side);
         let foundation =
             self.foundation[index].map_or(0.0, |f| f.compliance_m_per_n(a1, w, &self.material));
-        let beam = match self.cracked_tooth(side, tooth) {
+        let beam = match cracked {
             Some(cracked) if cracked.strips.len() == 1 => cracked.strips[0]
                 .compliances(a1, w, &self.material)
                 .total_m_per_n(),
