@@ -3,6 +3,7 @@
 
 pub mod bench;
 pub mod features;
+pub mod reproduce;
 pub mod simulate;
 pub mod stiffness;
 
@@ -34,6 +35,8 @@ pub enum Command {
     Simulate(Box<simulate::SimulateArgs>),
     /// Measure the real-time factor and the error of each integrator mode.
     Bench(bench::BenchArgs),
+    /// Regenerate the seed paper's Figures 7-14 and check its claims (PNG, SVG, CSV, JSON).
+    Reproduce(reproduce::ReproduceArgs),
 }
 
 /// Flags shared by the commands that build a gearbox configuration.
