@@ -338,6 +338,22 @@ fn format_number_full(v: f64) -> String {
     if text == "-0" { "0".into() } else { text.to_owned() }
 }
 
+/// Widens the x range by `fraction` on the right: room for the legend (drawn lower right) so
+/// that it hides no data.
+fn with_legend_room(mut chart: Chart, fraction: f64) -> Chart {
+    let (lo, hi) = chart.x_range.unwrap_or_else(|| {
+        chart
+            .series
+            .iter()
+            .flat_map(|s| s.points.iter().map(|p| p.0))
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), x| (a.min(x), b.max(x)))
+    });
+    if lo < hi {
+        chart.x_range = Some((lo, hi + fraction * (hi - lo)));
+    }
+    chart
+}
+
 fn paper_indices(study: &Reproduction) -> Vec<usize> {
     (0..study.stiffness.len())
         .filter(|&i| study.is_paper_depth(study.stiffness[i].depth_m))
@@ -435,28 +451,33 @@ fn write_outputs(
     // Figure 9: mean stiffness reduction vs depth.
     let depths_mm: Vec<f64> = study.depths_m().iter().map(|d| d * 1e3).collect();
     let all = 0..study.stiffness.len();
-    let reduction_chart = Chart::new(
-        "Fig. 9: reduction of the mean stiffness against the healthy pair",
-        "crack depth q0 [mm]",
-        "mean stiffness reduction [%]",
-        vec![
-            Series {
-                label: "cracked pair, mean over its meshing period (its contact)".into(),
+    let reduction_charts = [
+        Chart::new(
+            "Fig. 9: reduction of the cracked pair's mean stiffness over its meshing period (its contact), against the healthy pair",
+            "crack depth q0 [mm]",
+            "mean stiffness reduction [%]",
+            vec![Series {
+                label: String::new(),
                 points: all
                     .clone()
                     .map(|i| (depths_mm[i], study.pair_reduction_pct(i)))
                     .collect(),
-            },
-            Series {
-                label: "mesh, mean over one revolution of the cracked gear".into(),
+            }],
+        ),
+        Chart::new(
+            "reduction of the mesh's mean stiffness over one revolution of the cracked gear (one pair in 25 is cracked)",
+            "crack depth q0 [mm]",
+            "mean stiffness reduction [%]",
+            vec![Series {
+                label: String::new(),
                 points: all
                     .clone()
                     .map(|i| (depths_mm[i], study.mesh_reduction_pct(i)))
                     .collect(),
-            },
-        ],
-    );
-    draw_both(dir, "fig09_mean_stiffness_reduction", &[reduction_chart], 1400, 650, written)?;
+            }],
+        ),
+    ];
+    draw_both(dir, "fig09_mean_stiffness_reduction", &reduction_charts, 1400, 1000, written)?;
     write_file(&dir.join("fig09_mean_stiffness_reduction.csv"), written, |out| {
         writeln!(
             out,
@@ -483,15 +504,19 @@ fn write_outputs(
     let window = ((study.params.time_window_s * fs).round() as usize)
         .min(study.responses[0].displacement_y_m.len());
     let time: Vec<f64> = (0..window).map(|n| settling + n as f64 / fs).collect();
-    let x_label = format!(
-        "simulated time since the start from the static deflection [s] (the first {settling} s, settling, are discarded)"
-    );
+    let x_label = format!("simulated time [s] (0-{settling} s: settling, not shown)");
+    // One y range for all depths, so that the panels compare.
+    let (y_lo, y_hi) = paper
+        .iter()
+        .flat_map(|&i| study.responses[i].displacement_y_m[..window].iter())
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &y| (a.min(y * 1e6), b.max(y * 1e6)));
+    let y_margin = 0.05 * (y_hi - y_lo);
     let healthy = study.index_of(0.0);
     let mut time_charts: Vec<Chart> = paper
         .iter()
         .map(|&i| {
             let r = &study.responses[i];
-            Chart::new(
+            let mut chart = Chart::new(
                 &format!("Fig. 10: driver y displacement, {}", mm_label(r.depth_m)),
                 &x_label,
                 "y_p [um]",
@@ -503,7 +528,9 @@ fn write_outputs(
                         .map(|(&t, &y)| (t, y * 1e6))
                         .collect(),
                 }],
-            )
+            );
+            chart.y_range = Some((y_lo - y_margin, y_hi + y_margin));
+            chart
         })
         .collect();
     let residual_chart = Chart::new(
@@ -513,8 +540,10 @@ fn write_outputs(
         ),
         &x_label,
         "y_p(q0) - y_p(0) [um]",
+        // Deepest first, so that the smaller changes are drawn over it and stay visible.
         paper
             .iter()
+            .rev()
             .filter(|&&i| i != healthy)
             .map(|&i| Series {
                 label: mm_label(study.responses[i].depth_m),
@@ -527,7 +556,7 @@ fn write_outputs(
             })
             .collect(),
     );
-    time_charts.push(residual_chart);
+    time_charts.push(with_legend_room(residual_chart, 0.12));
     let height = 260 * time_charts.len() as u32;
     draw_both(dir, "fig10_driver_y_displacement", &time_charts, 1400, height, written)?;
     write_file(&dir.join("fig10_driver_y_displacement.csv"), written, |out| {
@@ -547,7 +576,7 @@ fn write_outputs(
     // Figures 11-12: spectra healthy vs the spectrum depth; Figure 13: zoom on the sidebands.
     let cracked = study.index_of(study.params.spectrum_depth_m);
     let (h, c) = (&study.responses[healthy], &study.responses[cracked]);
-    let f_max_hz = ((study.params.harmonics as f64 + 1.5) * study.mesh_frequency_hz).min(fs / 2.0);
+    let f_max_hz = fs / 2.0;
     let spectrum_series = |s: &AmplitudeSpectrum, scale: f64, lo: f64, hi: f64, label: String| Series {
         label,
         points: (1..s.amplitudes.len())
@@ -571,7 +600,7 @@ fn write_outputs(
         chart
     };
     let record = format!(
-        "rectangular window, {} s = {} revolutions of the cracked gear, {} Hz bins",
+        "2|X|/N, rectangular window of {} s = {} revolutions, {} Hz bins",
         study.params.duration_s,
         (study.params.duration_s * study.shaft_frequency_hz).round(),
         h.displacement_spectrum.bin_width_hz
@@ -583,18 +612,22 @@ fn write_outputs(
     let mut spectrum_charts = Vec::new();
     for (r, fig, label) in &both {
         spectrum_charts.push(log_chart(
-            format!("{fig}: amplitude spectrum of the driver y displacement, {label} ({record})"),
+            if *fig == "Fig. 11" {
+                format!("{fig}: spectrum of the driver y displacement, {label} ({record})")
+            } else {
+                format!("{fig}: spectrum of the driver y displacement, {label}")
+            },
             "amplitude of y_p [um]",
-            vec![spectrum_series(&r.displacement_spectrum, 1e6, 0.0, f_max_hz, label.clone())],
-            (0.0, f_max_hz),
+            vec![spectrum_series(&r.displacement_spectrum, 1e6, 0.0, f_max_hz, String::new())],
+            (0.0, 1.02 * f_max_hz),
         ));
     }
     for (r, fig, label) in &both {
         spectrum_charts.push(log_chart(
-            format!("{fig} (acceleration): amplitude spectrum of the driver y acceleration, {label}"),
+            format!("{fig} (acceleration): spectrum of the driver y acceleration, {label}"),
             "amplitude of a_y [m/s^2]",
-            vec![spectrum_series(&r.accel_spectrum, 1.0, 0.0, f_max_hz, label.clone())],
-            (0.0, f_max_hz),
+            vec![spectrum_series(&r.accel_spectrum, 1.0, 0.0, f_max_hz, String::new())],
+            (0.0, 1.02 * f_max_hz),
         ));
     }
     draw_both(dir, "fig11_12_spectra", &spectrum_charts, 1400, 1500, written)?;
@@ -638,7 +671,7 @@ fn write_outputs(
                 ],
                 (lo, hi),
             );
-            zoom_charts.push(chart);
+            zoom_charts.push(with_legend_room(chart, 0.2));
         }
     }
     let height = 300 * zoom_charts.len() as u32;
@@ -669,7 +702,7 @@ fn write_outputs(
                 });
             }
         }
-        Chart::new(title, "crack depth q0 [mm]", y_label, series)
+        with_legend_room(Chart::new(title, "crack depth q0 [mm]", y_label, series), 0.35)
     };
     let trend_charts = vec![
         with_fits(

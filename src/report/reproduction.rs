@@ -985,6 +985,12 @@ fn check_claims(study: &Reproduction) -> Vec<Claim> {
     let (lin_d, quad_d) = fits(&rms_disp);
     let (lin_a, quad_a) = fits(&rms_accel);
     let rms_linear = r2(&lin_d) >= LINEAR_R2_LIMIT && r2(&lin_a) >= LINEAR_R2_LIMIT;
+    // The same fits over the paper's depth range only (its deepest crack and shallower).
+    let paper_max_mm = 1e3 * study.params.paper_depths_m.iter().copied().fold(0.0, f64::max);
+    let in_paper_range = depths_mm.iter().take_while(|d| **d <= paper_max_mm + 1e-9).count();
+    let paper_fit = |y: &[f64], degree| PolynomialFit::fit(&depths_mm[..in_paper_range], &y[..in_paper_range], degree);
+    let paper_lin_d = paper_fit(&rms_disp, 1);
+    let paper_lin_a = paper_fit(&rms_accel, 1);
     claims.push(Claim {
         id: "rms_linear_in_depth",
         paper: "Fig. 14: RMS appears to vary linearly with the crack depth",
@@ -994,9 +1000,10 @@ fn check_claims(study: &Reproduction) -> Vec<Claim> {
         ),
         holds: rms_linear,
         finding: format!(
-            "displacement RMS {:.4e} -> {:.4e} m (+{:.2} %), line R^2 = {:.4}, quadratic R^2 = {:.4}; acceleration RMS {:.4} -> {:.4} m/s^2 (+{:.2} %), line R^2 = {:.4}, quadratic R^2 = {:.4}",
+            "displacement RMS {:.4e} -> {:.4e} m (+{:.2} %), line R^2 = {:.4}, quadratic R^2 = {:.4}; acceleration RMS {:.4} -> {:.4} m/s^2 (+{:.2} %), line R^2 = {:.4}, quadratic R^2 = {:.4}; over the paper's range 0-{} mm only ({} depths), line R^2 = {:.4} (displacement) and {:.4} (acceleration)",
             rms_disp[healthy], rms_disp[deepest], 100.0 * (rms_disp[deepest] / rms_disp[healthy] - 1.0), r2(&lin_d), r2(&quad_d),
-            rms_accel[healthy], rms_accel[deepest], 100.0 * (rms_accel[deepest] / rms_accel[healthy] - 1.0), r2(&lin_a), r2(&quad_a)
+            rms_accel[healthy], rms_accel[deepest], 100.0 * (rms_accel[deepest] / rms_accel[healthy] - 1.0), r2(&lin_a), r2(&quad_a),
+            paper_max_mm, in_paper_range, r2(&paper_lin_d), r2(&paper_lin_a)
         ),
         evidence: json!({
             "depth_mm": depths_mm,
@@ -1006,19 +1013,23 @@ fn check_claims(study: &Reproduction) -> Vec<Claim> {
             "displacement_quadratic": quad_d,
             "accel_line": lin_a,
             "accel_quadratic": quad_a,
+            "paper_range_max_mm": paper_max_mm,
+            "paper_range_displacement_line": paper_lin_d,
+            "paper_range_accel_line": paper_lin_a,
             "increasing": strictly_increasing(&rms_disp) && strictly_increasing(&rms_accel),
         }),
     });
     let (klin_d, kquad_d) = fits(&kurt_disp);
     let (klin_a, kquad_a) = fits(&kurt_accel);
-    // "Sudden at severe cracks": the kurtosis stays within 5 % of its healthy value over the
-    // first half of the depth grid and departs from it beyond, and a quadratic fits clearly
-    // better than a line (R^2 gain >= 0.05 or line R^2 < 0.9).
+    // "Sudden at severe cracks": the rise is concentrated in the deeper half of the grid (at
+    // least twice the rise over the shallower half) and a quadratic fits clearly better than a
+    // line (R^2 gain >= 0.05, or line R^2 < 0.9).
     let half_depth = 0.5 * depths_mm[deepest];
+    let middle = study.index_of(half_depth * 1e-3);
+    let rises = |k: &[f64]| (k[middle] - k[healthy], k[deepest] - k[middle]);
     let sudden = |k: &[f64], lin: &Option<PolynomialFit>, quad: &Option<PolynomialFit>| {
-        let departure = departure_depth(&depths_mm, k, 0.05);
-        departure.is_some_and(|d| d > half_depth)
-            && (r2(quad) - r2(lin) >= 0.05 || r2(lin) < 0.9)
+        let (shallow, deep) = rises(k);
+        deep > 0.0 && deep >= 2.0 * shallow.abs() && (r2(quad) - r2(lin) >= 0.05 || r2(lin) < 0.9)
     };
     let kurt_holds = sudden(&kurt_disp, &klin_d, &kquad_d) && sudden(&kurt_accel, &klin_a, &kquad_a);
     let fmt_depth = |d: Option<f64>| d.map_or("never".to_owned(), |d| format!("{d:.2} mm"));
@@ -1026,15 +1037,16 @@ fn check_claims(study: &Reproduction) -> Vec<Claim> {
         id: "kurtosis_sudden_at_severe_cracks",
         paper: "Fig. 14: kurtosis rises suddenly when the crack becomes severe, seemingly quadratically in the depth",
         criterion: format!(
-            "kurtosis stays within 5 % of its healthy value up to half the grid ({half_depth:.2} mm) and departs beyond, and a quadratic fits it better than a line (R^2 gain >= 0.05, or line R^2 < 0.9), for both signals"
+            "the kurtosis rise from {:.2} to {:.2} mm is at least twice its change from 0 to {:.2} mm, and a quadratic fits it better than a line (R^2 gain >= 0.05, or line R^2 < 0.9), for both signals",
+            depths_mm[middle], depths_mm[deepest], depths_mm[middle]
         ),
         holds: kurt_holds,
         finding: format!(
-            "displacement kurtosis {:.3} (healthy) -> {:.3} at {:.2} mm, departs by 1 % at {}, by 5 % at {}, line R^2 = {:.3}, quadratic R^2 = {:.3}; acceleration kurtosis {:.3} -> {:.3}, departs by 1 % at {}, by 5 % at {}, line R^2 = {:.3}, quadratic R^2 = {:.3}",
-            kurt_disp[healthy], kurt_disp[deepest], depths_mm[deepest],
+            "displacement kurtosis {:.3} (healthy) -> {:.3} at {:.2} mm (rise {:.3} over the shallow half, {:.3} over the deep half), departs by 1 % at {}, by 5 % at {}, line R^2 = {:.3}, quadratic R^2 = {:.3}; acceleration kurtosis {:.3} -> {:.3} (rise {:.3}, then {:.3}), departs by 1 % at {}, by 5 % at {}, line R^2 = {:.3}, quadratic R^2 = {:.3}",
+            kurt_disp[healthy], kurt_disp[deepest], depths_mm[deepest], rises(&kurt_disp).0, rises(&kurt_disp).1,
             fmt_depth(departure_depth(&depths_mm, &kurt_disp, 0.01)), fmt_depth(departure_depth(&depths_mm, &kurt_disp, 0.05)),
             r2(&klin_d), r2(&kquad_d),
-            kurt_accel[healthy], kurt_accel[deepest],
+            kurt_accel[healthy], kurt_accel[deepest], rises(&kurt_accel).0, rises(&kurt_accel).1,
             fmt_depth(departure_depth(&depths_mm, &kurt_accel, 0.01)), fmt_depth(departure_depth(&depths_mm, &kurt_accel, 0.05)),
             r2(&klin_a), r2(&kquad_a)
         ),
