@@ -465,7 +465,13 @@ fn write_outputs(
             }],
         ),
         Chart::new(
-            "reduction of the mesh's mean stiffness over one revolution of the cracked gear (one pair in 25 is cracked)",
+            &format!(
+                "reduction of the mesh's mean stiffness over one revolution of the cracked gear (one pair in {} has the cracked tooth)",
+                match crack.gear {
+                    crate::physics::GearSide::Driver => plan.config.gears.driver_teeth,
+                    crate::physics::GearSide::Driven => plan.config.gears.driven_teeth,
+                }
+            ),
             "crack depth q0 [mm]",
             "mean stiffness reduction [%]",
             vec![Series {
