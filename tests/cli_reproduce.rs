@@ -37,6 +37,20 @@ fn reproduce(out: &Path, extra: &[&str]) -> Output {
         .expect("runs")
 }
 
+/// The default small study, run once and shared by the tests that only read its files (in
+/// cargo's per-target scratch directory, replaced on every test run; the directory does not
+/// exist before, so this also checks that `--out` is created).
+fn shared_run() -> &'static Path {
+    static DIR: std::sync::OnceLock<PathBuf> = std::sync::OnceLock::new();
+    DIR.get_or_init(|| {
+        let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join("cli_reproduce_shared");
+        if dir.exists() {
+            std::fs::remove_dir_all(&dir).expect("clean the previous run");
+        }
+        run_ok(&dir, &["--threads", "2"])
+    })
+}
+
 fn run_ok(dir: &Path, extra: &[&str]) -> PathBuf {
     let out = reproduce(dir, extra);
     assert!(
@@ -94,8 +108,7 @@ fn claim<'a>(doc: &'a serde_json::Value, id: &str) -> &'a serde_json::Value {
 
 #[test]
 fn writes_every_figure_as_png_and_svg_and_the_tables() {
-    let tmp = tempfile::tempdir().expect("tmp");
-    let dir = run_ok(&tmp.path().join("new_dir"), &[]);
+    let dir = shared_run();
     for stem in [
         "fig07_mesh_stiffness",
         "fig08_cracked_pair_stiffness",
@@ -109,7 +122,10 @@ fn writes_every_figure_as_png_and_svg_and_the_tables() {
         // PNG signature (ISO/IEC 15948, 5.2).
         assert_eq!(&png[..8], b"\x89PNG\r\n\x1a\n", "{stem}.png");
         let svg = std::fs::read_to_string(dir.join(format!("{stem}.svg"))).expect("svg");
-        assert!(svg.starts_with("<svg") && svg.trim_end().ends_with("</svg>"), "{stem}.svg");
+        assert!(
+            svg.starts_with("<svg") && svg.trim_end().ends_with("</svg>"),
+            "{stem}.svg"
+        );
     }
     for csv in [
         "fig07_mesh_stiffness.csv",
@@ -122,7 +138,10 @@ fn writes_every_figure_as_png_and_svg_and_the_tables() {
     ] {
         let table = Table::read(&dir.join(csv));
         assert!(!table.rows.is_empty(), "{csv} has no rows");
-        assert!(table.rows.iter().all(|r| r.len() == table.header.len()), "{csv}");
+        assert!(
+            table.rows.iter().all(|r| r.len() == table.header.len()),
+            "{csv}"
+        );
     }
     // Fig. 10 covers the paper's 0.2-0.3 s of simulated time: here 0.02 s settling + 0.1 s.
     let time = Table::read(&dir.join("fig10_driver_y_displacement.csv")).column("simulated_time_s");
@@ -132,8 +151,7 @@ fn writes_every_figure_as_png_and_svg_and_the_tables() {
 
 #[test]
 fn summary_has_one_row_per_depth_and_stiffness_falls() {
-    let tmp = tempfile::tempdir().expect("tmp");
-    let dir = run_ok(tmp.path(), &[]);
+    let dir = shared_run();
     let table = Table::read(&dir.join("reproduction.csv"));
     for column in [
         "depth_mm",
@@ -158,7 +176,10 @@ fn summary_has_one_row_per_depth_and_stiffness_falls() {
     assert_eq!(table.column("paper_depth"), vec![1.0, 0.0, 1.0]);
     let reduction = table.column("cracked_pair_mean_reduction_pct");
     assert_eq!(reduction[0], 0.0);
-    assert!(reduction[1] > 0.0 && reduction[2] > reduction[1], "{reduction:?}");
+    assert!(
+        reduction[1] > 0.0 && reduction[2] > reduction[1],
+        "{reduction:?}"
+    );
     // Over a revolution of the cracked gear (z2 = 25, seed Table 2) each of the 25 pairs sweeps
     // the path of contact once and only one carries the crack, so the loss of the revolution
     // mean is 1/25 of the loss of the pair mean over its contact (physics.md 2: k_m is the sum
@@ -172,20 +193,31 @@ fn summary_has_one_row_per_depth_and_stiffness_falls() {
 /// physics.md 5) are absent from the healthy spectrum and present in the cracked one.
 #[test]
 fn sidebands_at_mesh_frequency_plus_minus_forty_hertz_appear_with_the_crack() {
-    let tmp = tempfile::tempdir().expect("tmp");
-    let dir = run_ok(tmp.path(), &[]);
+    let dir = shared_run();
     let table = Table::read(&dir.join("fig11_12_spectra.csv"));
     let freq = table.column("frequency_hz");
     let healthy = table.column("disp_amplitude_q0mm_m");
     let cracked = table.column("disp_amplitude_q1.2mm_m");
-    let bin = |f: f64| freq.iter().position(|&x| (x - f).abs() < 1e-6).expect("bin");
+    let bin = |f: f64| {
+        freq.iter()
+            .position(|&x| (x - f).abs() < 1e-6)
+            .expect("bin")
+    };
     let mesh = healthy[bin(1000.0)];
     for f in [960.0, 1040.0, 1960.0, 2040.0] {
-        assert!(healthy[bin(f)] < 1e-6 * mesh, "healthy {f} Hz: {}", healthy[bin(f)]);
-        assert!(cracked[bin(f)] > 1e-4 * mesh, "cracked {f} Hz: {}", cracked[bin(f)]);
+        assert!(
+            healthy[bin(f)] < 1e-6 * mesh,
+            "healthy {f} Hz: {}",
+            healthy[bin(f)]
+        );
+        assert!(
+            cracked[bin(f)] > 1e-4 * mesh,
+            "cracked {f} Hz: {}",
+            cracked[bin(f)]
+        );
     }
     // The claim in the JSON is the same statement, computed.
-    let doc = claims(&dir);
+    let doc = claims(dir);
     assert_eq!(claim(&doc, "sidebands_appear_and_grow")["holds"], true);
 }
 
@@ -207,10 +239,9 @@ fn line_r_squared(x: &[f64], y: &[f64]) -> f64 {
 
 #[test]
 fn claims_are_computed_from_the_written_numbers() {
-    let tmp = tempfile::tempdir().expect("tmp");
-    let dir = run_ok(tmp.path(), &[]);
+    let dir = shared_run();
     let table = Table::read(&dir.join("reproduction.csv"));
-    let doc = claims(&dir);
+    let doc = claims(dir);
     let depth = table.column("depth_mm");
 
     // RMS linearity: our own line fit of the CSV's RMS gives the JSON's R^2 and verdict.
@@ -247,14 +278,17 @@ fn claims_are_computed_from_the_written_numbers() {
     let falls = claim(&doc, "stiffness_falls_with_depth");
     let mesh = table.column("mesh_mean_stiffness_n_per_m");
     assert_eq!(falls["holds"], mesh.windows(2).all(|w| w[1] < w[0]));
-    assert_eq!(doc["claims_checked"], doc["claims"].as_array().expect("claims").len());
+    assert_eq!(
+        doc["claims_checked"],
+        doc["claims"].as_array().expect("claims").len()
+    );
 }
 
 #[test]
 fn same_flags_give_identical_tables_whatever_the_thread_count() {
     let tmp = tempfile::tempdir().expect("tmp");
     let one = run_ok(&tmp.path().join("one"), &["--threads", "1"]);
-    let two = run_ok(&tmp.path().join("two"), &["--threads", "3"]);
+    let two = shared_run();
     for file in [
         "reproduction.csv",
         "reproduction.json",
@@ -264,7 +298,7 @@ fn same_flags_give_identical_tables_whatever_the_thread_count() {
     ] {
         let a = std::fs::read(one.join(file)).expect("first");
         let b = std::fs::read(two.join(file)).expect("second");
-        assert!(a == b, "{file} differs between --threads 1 and 3");
+        assert!(a == b, "{file} differs between --threads 1 and 2");
     }
 }
 

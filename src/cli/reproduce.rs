@@ -159,7 +159,11 @@ pub const SUMMARY_COLUMNS: [&str; 24] = [
     "accel_sideband_sum_over_h1",
 ];
 
-fn flag_error(flag: &'static str, value: impl std::fmt::Display, reason: &str) -> ReproduceCommandError {
+fn flag_error(
+    flag: &'static str,
+    value: impl std::fmt::Display,
+    reason: &str,
+) -> ReproduceCommandError {
     ReproduceCommandError::Flag {
         flag,
         value: value.to_string(),
@@ -191,7 +195,11 @@ pub fn plan(args: &ReproduceArgs) -> Result<ReproducePlan, ReproduceCommandError
         if v.is_finite() && v >= 0.0 {
             Ok(v * 1e-3)
         } else {
-            Err(flag_error(flag, v, "must be a finite non-negative depth in mm"))
+            Err(flag_error(
+                flag,
+                v,
+                "must be a finite non-negative depth in mm",
+            ))
         }
     };
     if args.depths_mm.is_empty() {
@@ -335,7 +343,11 @@ fn write_columns(
 fn format_number_full(v: f64) -> String {
     let text = format!("{v:.9}");
     let text = text.trim_end_matches('0').trim_end_matches('.');
-    if text == "-0" { "0".into() } else { text.to_owned() }
+    if text == "-0" {
+        "0".into()
+    } else {
+        text.to_owned()
+    }
 }
 
 /// Widens the x range by `fraction` on the right: room for the legend (drawn lower right) so
@@ -346,7 +358,9 @@ fn with_legend_room(mut chart: Chart, fraction: f64) -> Chart {
             .series
             .iter()
             .flat_map(|s| s.points.iter().map(|p| p.0))
-            .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), x| (a.min(x), b.max(x)))
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), x| {
+                (a.min(x), b.max(x))
+            })
     });
     if lo < hi {
         chart.x_range = Some((lo, hi + fraction * (hi - lo)));
@@ -413,25 +427,29 @@ fn write_outputs(
         1100,
         written,
     )?;
-    let curve_csv = |name: &str,
-                     pick: &dyn Fn(&crate::report::reproduction::DepthStiffness) -> &Vec<(f64, f64)>,
-                     written: &mut Vec<PathBuf>|
-     -> Result<(), ReproduceCommandError> {
-        let x: Vec<f64> = pick(&study.stiffness[paper[0]]).iter().map(|p| p.0).collect();
-        let columns: Vec<(String, Vec<f64>)> = paper
-            .iter()
-            .map(|&i| {
-                let s = &study.stiffness[i];
-                (
-                    depth_column("k", s.depth_m, "n_per_m"),
-                    pick(s).iter().map(|p| p.1).collect(),
-                )
+    let curve_csv =
+        |name: &str,
+         pick: &dyn Fn(&crate::report::reproduction::DepthStiffness) -> &Vec<(f64, f64)>,
+         written: &mut Vec<PathBuf>|
+         -> Result<(), ReproduceCommandError> {
+            let x: Vec<f64> = pick(&study.stiffness[paper[0]])
+                .iter()
+                .map(|p| p.0)
+                .collect();
+            let columns: Vec<(String, Vec<f64>)> = paper
+                .iter()
+                .map(|&i| {
+                    let s = &study.stiffness[i];
+                    (
+                        depth_column("k", s.depth_m, "n_per_m"),
+                        pick(s).iter().map(|p| p.1).collect(),
+                    )
+                })
+                .collect();
+            write_file(&dir.join(name), written, |out| {
+                write_columns(out, "driver_angle_deg", &x, &columns)
             })
-            .collect();
-        write_file(&dir.join(name), written, |out| {
-            write_columns(out, "driver_angle_deg", &x, &columns)
-        })
-    };
+        };
     curve_csv("fig07_mesh_stiffness.csv", &|s| &s.revolution, written)?;
     curve_csv("fig07_mesh_stiffness_passage.csv", &|s| &s.passage, written)?;
 
@@ -445,8 +463,19 @@ fn write_outputs(
             .map(|&i| to_series(&study.stiffness[i].cracked_pair, i))
             .collect(),
     );
-    draw_both(dir, "fig08_cracked_pair_stiffness", &[pair_chart], 1400, 650, written)?;
-    curve_csv("fig08_cracked_pair_stiffness.csv", &|s| &s.cracked_pair, written)?;
+    draw_both(
+        dir,
+        "fig08_cracked_pair_stiffness",
+        &[pair_chart],
+        1400,
+        650,
+        written,
+    )?;
+    curve_csv(
+        "fig08_cracked_pair_stiffness.csv",
+        &|s| &s.cracked_pair,
+        written,
+    )?;
 
     // Figure 9: mean stiffness reduction vs depth.
     let depths_mm: Vec<f64> = study.depths_m().iter().map(|d| d * 1e3).collect();
@@ -483,26 +512,37 @@ fn write_outputs(
             }],
         ),
     ];
-    draw_both(dir, "fig09_mean_stiffness_reduction", &reduction_charts, 1400, 1000, written)?;
-    write_file(&dir.join("fig09_mean_stiffness_reduction.csv"), written, |out| {
-        writeln!(
-            out,
-            "depth_mm,cracked_pair_mean_n_per_m,cracked_pair_mean_reduction_pct,mesh_mean_n_per_m,mesh_mean_reduction_pct"
-        )?;
-        for i in all.clone() {
-            let s = &study.stiffness[i];
+    draw_both(
+        dir,
+        "fig09_mean_stiffness_reduction",
+        &reduction_charts,
+        1400,
+        1000,
+        written,
+    )?;
+    write_file(
+        &dir.join("fig09_mean_stiffness_reduction.csv"),
+        written,
+        |out| {
             writeln!(
                 out,
-                "{},{:e},{:e},{:e},{:e}",
-                format_number(depths_mm[i]),
-                s.cracked_pair_mean_n_per_m,
-                study.pair_reduction_pct(i),
-                s.mean_mesh_n_per_m,
-                study.mesh_reduction_pct(i)
+                "depth_mm,cracked_pair_mean_n_per_m,cracked_pair_mean_reduction_pct,mesh_mean_n_per_m,mesh_mean_reduction_pct"
             )?;
-        }
-        Ok(())
-    })?;
+            for i in all.clone() {
+                let s = &study.stiffness[i];
+                writeln!(
+                    out,
+                    "{},{:e},{:e},{:e},{:e}",
+                    format_number(depths_mm[i]),
+                    s.cracked_pair_mean_n_per_m,
+                    study.pair_reduction_pct(i),
+                    s.mean_mesh_n_per_m,
+                    study.mesh_reduction_pct(i)
+                )?;
+            }
+            Ok(())
+        },
+    )?;
 
     // Figure 10: driver y displacement over the paper's 0.2-0.3 s.
     let fs = study.responses[0].sample_rate_hz;
@@ -515,7 +555,9 @@ fn write_outputs(
     let (y_lo, y_hi) = paper
         .iter()
         .flat_map(|&i| study.responses[i].displacement_y_m[..window].iter())
-        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &y| (a.min(y * 1e6), b.max(y * 1e6)));
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &y| {
+            (a.min(y * 1e6), b.max(y * 1e6))
+        });
     let y_margin = 0.05 * (y_hi - y_lo);
     let healthy = study.index_of(0.0);
     let mut time_charts: Vec<Chart> = paper
@@ -564,32 +606,44 @@ fn write_outputs(
     );
     time_charts.push(with_legend_room(residual_chart, 0.12));
     let height = 260 * time_charts.len() as u32;
-    draw_both(dir, "fig10_driver_y_displacement", &time_charts, 1400, height, written)?;
-    write_file(&dir.join("fig10_driver_y_displacement.csv"), written, |out| {
-        let columns: Vec<(String, Vec<f64>)> = paper
-            .iter()
-            .map(|&i| {
-                let r = &study.responses[i];
-                (
-                    depth_column("y", r.depth_m, "m"),
-                    r.displacement_y_m[..window].to_vec(),
-                )
-            })
-            .collect();
-        write_columns(out, "simulated_time_s", &time, &columns)
-    })?;
+    draw_both(
+        dir,
+        "fig10_driver_y_displacement",
+        &time_charts,
+        1400,
+        height,
+        written,
+    )?;
+    write_file(
+        &dir.join("fig10_driver_y_displacement.csv"),
+        written,
+        |out| {
+            let columns: Vec<(String, Vec<f64>)> = paper
+                .iter()
+                .map(|&i| {
+                    let r = &study.responses[i];
+                    (
+                        depth_column("y", r.depth_m, "m"),
+                        r.displacement_y_m[..window].to_vec(),
+                    )
+                })
+                .collect();
+            write_columns(out, "simulated_time_s", &time, &columns)
+        },
+    )?;
 
     // Figures 11-12: spectra healthy vs the spectrum depth; Figure 13: zoom on the sidebands.
     let cracked = study.index_of(study.params.spectrum_depth_m);
     let (h, c) = (&study.responses[healthy], &study.responses[cracked]);
     let f_max_hz = fs / 2.0;
-    let spectrum_series = |s: &AmplitudeSpectrum, scale: f64, lo: f64, hi: f64, label: String| Series {
-        label,
-        points: (1..s.amplitudes.len())
-            .map(|k| (s.frequency_hz(k), s.amplitudes[k] * scale))
-            .filter(|p| p.0 >= lo && p.0 <= hi)
-            .collect(),
-    };
+    let spectrum_series =
+        |s: &AmplitudeSpectrum, scale: f64, lo: f64, hi: f64, label: String| Series {
+            label,
+            points: (1..s.amplitudes.len())
+                .map(|k| (s.frequency_hz(k), s.amplitudes[k] * scale))
+                .filter(|p| p.0 >= lo && p.0 <= hi)
+                .collect(),
+        };
     let log_chart = |title: String, y_label: &str, series: Vec<Series>, x: (f64, f64)| {
         let mut chart = Chart::new(&title, "frequency [Hz]", y_label, series);
         chart.log_y = true;
@@ -624,7 +678,13 @@ fn write_outputs(
                 format!("{fig}: spectrum of the driver y displacement, {label}")
             },
             "amplitude of y_p [um]",
-            vec![spectrum_series(&r.displacement_spectrum, 1e6, 0.0, f_max_hz, String::new())],
+            vec![spectrum_series(
+                &r.displacement_spectrum,
+                1e6,
+                0.0,
+                f_max_hz,
+                String::new(),
+            )],
             (0.0, 1.02 * f_max_hz),
         ));
     }
@@ -632,29 +692,59 @@ fn write_outputs(
         spectrum_charts.push(log_chart(
             format!("{fig} (acceleration): spectrum of the driver y acceleration, {label}"),
             "amplitude of a_y [m/s^2]",
-            vec![spectrum_series(&r.accel_spectrum, 1.0, 0.0, f_max_hz, String::new())],
+            vec![spectrum_series(
+                &r.accel_spectrum,
+                1.0,
+                0.0,
+                f_max_hz,
+                String::new(),
+            )],
             (0.0, 1.02 * f_max_hz),
         ));
     }
-    draw_both(dir, "fig11_12_spectra", &spectrum_charts, 1400, 1500, written)?;
+    draw_both(
+        dir,
+        "fig11_12_spectra",
+        &spectrum_charts,
+        1400,
+        1500,
+        written,
+    )?;
     let bins = h.displacement_spectrum.amplitudes.len();
-    let frequencies: Vec<f64> = (0..bins).map(|k| h.displacement_spectrum.frequency_hz(k)).collect();
+    let frequencies: Vec<f64> = (0..bins)
+        .map(|k| h.displacement_spectrum.frequency_hz(k))
+        .collect();
     write_file(&dir.join("fig11_12_spectra.csv"), written, |out| {
         write_columns(
             out,
             "frequency_hz",
             &frequencies,
             &[
-                (depth_column("disp_amplitude", 0.0, "m"), h.displacement_spectrum.amplitudes.clone()),
-                (depth_column("disp_amplitude", c.depth_m, "m"), c.displacement_spectrum.amplitudes.clone()),
-                (depth_column("accel_amplitude", 0.0, "mps2"), h.accel_spectrum.amplitudes.clone()),
-                (depth_column("accel_amplitude", c.depth_m, "mps2"), c.accel_spectrum.amplitudes.clone()),
+                (
+                    depth_column("disp_amplitude", 0.0, "m"),
+                    h.displacement_spectrum.amplitudes.clone(),
+                ),
+                (
+                    depth_column("disp_amplitude", c.depth_m, "m"),
+                    c.displacement_spectrum.amplitudes.clone(),
+                ),
+                (
+                    depth_column("accel_amplitude", 0.0, "mps2"),
+                    h.accel_spectrum.amplitudes.clone(),
+                ),
+                (
+                    depth_column("accel_amplitude", c.depth_m, "mps2"),
+                    c.accel_spectrum.amplitudes.clone(),
+                ),
             ],
         )
     })?;
     let span_hz = (study.params.sideband_orders as f64 + 3.0) * study.shaft_frequency_hz;
     let mut zoom_charts = Vec::new();
-    for (signal, unit, scale) in [("displacement", "y_p [um]", 1e6), ("acceleration", "a_y [m/s^2]", 1.0)] {
+    for (signal, unit, scale) in [
+        ("displacement", "y_p [um]", 1e6),
+        ("acceleration", "a_y [m/s^2]", 1.0),
+    ] {
         for n in 1..=study.params.harmonics {
             let centre = n as f64 * study.mesh_frequency_hz;
             let (lo, hi) = (centre - span_hz, centre + span_hz);
@@ -681,10 +771,19 @@ fn write_outputs(
         }
     }
     let height = 300 * zoom_charts.len() as u32;
-    draw_both(dir, "fig13_sideband_zoom", &zoom_charts, 1400, height, written)?;
+    draw_both(
+        dir,
+        "fig13_sideband_zoom",
+        &zoom_charts,
+        1400,
+        height,
+        written,
+    )?;
 
     // Figure 14: RMS and kurtosis vs depth, with the line and quadratic fits.
-    let indicator = |f: &dyn Fn(&crate::report::reproduction::DepthResponse) -> f64, scale: f64| -> Vec<(f64, f64)> {
+    let indicator = |f: &dyn Fn(&crate::report::reproduction::DepthResponse) -> f64,
+                     scale: f64|
+     -> Vec<(f64, f64)> {
         study
             .responses
             .iter()
@@ -708,7 +807,10 @@ fn write_outputs(
                 });
             }
         }
-        with_legend_room(Chart::new(title, "crack depth q0 [mm]", y_label, series), 0.35)
+        with_legend_room(
+            Chart::new(title, "crack depth q0 [mm]", y_label, series),
+            0.35,
+        )
     };
     let trend_charts = vec![
         with_fits(
@@ -732,10 +834,19 @@ fn write_outputs(
             indicator(&|r| r.accel.kurtosis, 1.0),
         ),
     ];
-    draw_both(dir, "fig14_rms_kurtosis", &trend_charts, 1400, 1500, written)?;
+    draw_both(
+        dir,
+        "fig14_rms_kurtosis",
+        &trend_charts,
+        1400,
+        1500,
+        written,
+    )?;
 
     // The summary table and the claims.
-    write_file(&dir.join("reproduction.csv"), written, |out| write_summary(study, out))?;
+    write_file(&dir.join("reproduction.csv"), written, |out| {
+        write_summary(study, out)
+    })?;
     write_file(&dir.join("reproduction.json"), written, |out| {
         write_json(study, plan, out)
     })?;
@@ -787,7 +898,11 @@ pub fn write_summary(study: &Reproduction, out: &mut dyn Write) -> std::io::Resu
     Ok(())
 }
 
-fn write_json(study: &Reproduction, plan: &ReproducePlan, out: &mut dyn Write) -> std::io::Result<()> {
+fn write_json(
+    study: &Reproduction,
+    plan: &ReproducePlan,
+    out: &mut dyn Write,
+) -> std::io::Result<()> {
     let config = &plan.config;
     let holding = study.claims.iter().filter(|c| c.holds).count();
     let doc = serde_json::json!({

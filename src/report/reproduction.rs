@@ -160,7 +160,11 @@ impl ReproductionParams {
         let shaft_hz = cracked_gear_frequency_hz(config);
         let revolutions = self.duration_s * shaft_hz;
         if !(self.duration_s.is_finite() && self.duration_s > 0.0 && self.duration_s <= 100.0) {
-            return Err(invalid("duration_s", self.duration_s, "must be in (0, 100] s"));
+            return Err(invalid(
+                "duration_s",
+                self.duration_s,
+                "must be in (0, 100] s",
+            ));
         }
         if revolutions < 1.0 - 1e-9 || (revolutions - revolutions.round()).abs() > 1e-6 {
             return Err(invalid(
@@ -197,7 +201,8 @@ impl ReproductionParams {
                 "must be positive",
             ));
         }
-        let top_hz = (self.harmonics as f64 + 0.5) * config.operating.mesh_frequency_hz(&config.gears)
+        let top_hz = (self.harmonics as f64 + 0.5)
+            * config.operating.mesh_frequency_hz(&config.gears)
             + self.sideband_orders as f64 * shaft_hz;
         if self.harmonics == 0 || top_hz >= config.simulation.sample_rate_hz / 2.0 {
             return Err(invalid(
@@ -206,7 +211,10 @@ impl ReproductionParams {
                 "must be at least 1 and its sidebands below the Nyquist frequency",
             ));
         }
-        if self.sideband_orders == 0 || self.sideband_orders as f64 * shaft_hz >= 0.5 * config.operating.mesh_frequency_hz(&config.gears) {
+        if self.sideband_orders == 0
+            || self.sideband_orders as f64 * shaft_hz
+                >= 0.5 * config.operating.mesh_frequency_hz(&config.gears)
+        {
             return Err(invalid(
                 "sideband_orders",
                 self.sideband_orders,
@@ -308,7 +316,12 @@ pub fn mesh_stiffness_at(engine: &MeshStiffness, angles_deg: &[f64]) -> Vec<(f64
     let start = engine.reference_pair_index() as f64 * engine.geometry().mesh_angle_rad();
     angles_deg
         .iter()
-        .map(|&a| (a, engine.contact_at(start + a.to_radians()).stiffness_n_per_m))
+        .map(|&a| {
+            (
+                a,
+                engine.contact_at(start + a.to_radians()).stiffness_n_per_m,
+            )
+        })
         .collect()
 }
 
@@ -338,7 +351,12 @@ pub fn depth_stiffness(
             })
             .collect();
         let half_cycle_deg = 0.5 * engine.geometry().mesh_angle_rad().to_degrees();
-        let passage_angles = grid(-half_cycle_deg, contact_deg + half_cycle_deg, step_deg, true);
+        let passage_angles = grid(
+            -half_cycle_deg,
+            contact_deg + half_cycle_deg,
+            step_deg,
+            true,
+        );
         (
             mesh_stiffness_at(&engine, &angles),
             mesh_stiffness_at(&engine, &passage_angles),
@@ -418,8 +436,12 @@ fn indicators(
     params: &ReproductionParams,
 ) -> Result<SignalIndicators, SignalError> {
     let moments = CentralMoments::from_samples(samples);
-    let sidebands =
-        spectrum.sideband_amplitudes(mesh_hz, shaft_hz, params.harmonics, params.sideband_orders)?;
+    let sidebands = spectrum.sideband_amplitudes(
+        mesh_hz,
+        shaft_hz,
+        params.harmonics,
+        params.sideband_orders,
+    )?;
     Ok(SignalIndicators {
         rms: moments.rms(),
         kurtosis: moments.kurtosis(),
@@ -460,18 +482,32 @@ pub fn depth_response(
     let fs = at.simulation.sample_rate_hz;
     let mut analyzer = SpectrumAnalyzer::new();
     let displacement_spectrum = analyzer
-        .amplitude_spectrum(&mean_removed(&displacement_y_m), fs, SpectralWindow::Rectangular)
+        .amplitude_spectrum(
+            &mean_removed(&displacement_y_m),
+            fs,
+            SpectralWindow::Rectangular,
+        )
         .map_err(signal)?;
     let accel_spectrum = analyzer
-        .amplitude_spectrum(&mean_removed(&accel_y_mps2), fs, SpectralWindow::Rectangular)
+        .amplitude_spectrum(
+            &mean_removed(&accel_y_mps2),
+            fs,
+            SpectralWindow::Rectangular,
+        )
         .map_err(signal)?;
     let mesh_hz = at.operating.mesh_frequency_hz(&at.gears);
     let shaft_hz = cracked_gear_frequency_hz(&at);
     Ok(DepthResponse {
         depth_m,
         sample_rate_hz: fs,
-        displacement: indicators(&displacement_y_m, &displacement_spectrum, mesh_hz, shaft_hz, params)
-            .map_err(signal)?,
+        displacement: indicators(
+            &displacement_y_m,
+            &displacement_spectrum,
+            mesh_hz,
+            shaft_hz,
+            params,
+        )
+        .map_err(signal)?,
         accel: indicators(&accel_y_mps2, &accel_spectrum, mesh_hz, shaft_hz, params)
             .map_err(signal)?,
         displacement_y_m,
@@ -520,7 +556,10 @@ impl PolynomialFit {
 
     /// The fitted polynomial at `x`.
     pub fn value_at(&self, x: f64) -> f64 {
-        self.coefficients.iter().rev().fold(0.0, |acc, c| acc * x + c)
+        self.coefficients
+            .iter()
+            .rev()
+            .fold(0.0, |acc, c| acc * x + c)
     }
 }
 
@@ -601,11 +640,7 @@ impl Reproduction {
 }
 
 /// Runs `f(i)` for `0..count` on `threads` workers (index striding), results in index order.
-fn parallel_map<T: Send>(
-    count: usize,
-    threads: usize,
-    f: impl Fn(usize) -> T + Sync,
-) -> Vec<T> {
+fn parallel_map<T: Send>(count: usize, threads: usize, f: impl Fn(usize) -> T + Sync) -> Vec<T> {
     let threads = threads.clamp(1, count.max(1));
     let mut slots: Vec<Option<T>> = (0..count).map(|_| None).collect();
     std::thread::scope(|scope| {
@@ -622,7 +657,9 @@ fn parallel_map<T: Send>(
             .collect();
         for handle in handles {
             // A worker only panics if `f` does; pass the panic on.
-            let results = handle.join().unwrap_or_else(|e| std::panic::resume_unwind(e));
+            let results = handle
+                .join()
+                .unwrap_or_else(|e| std::panic::resume_unwind(e));
             for (i, value) in results {
                 slots[i] = Some(value);
             }
@@ -709,7 +746,11 @@ pub fn dominant_period_samples(x: &[f64], min_lag: usize, max_lag: usize) -> Opt
     let x = mean_removed(x);
     (min_lag..=max_lag.min(x.len().saturating_sub(1)))
         .map(|lag| {
-            let sum: f64 = x[..x.len() - lag].iter().zip(&x[lag..]).map(|(a, b)| a * b).sum();
+            let sum: f64 = x[..x.len() - lag]
+                .iter()
+                .zip(&x[lag..])
+                .map(|(a, b)| a * b)
+                .sum();
             (lag, sum / (x.len() - lag) as f64)
         })
         .max_by(|a, b| a.1.total_cmp(&b.1))
@@ -739,7 +780,11 @@ fn check_claims(study: &Reproduction) -> Vec<Claim> {
     let mut claims = Vec::new();
 
     // 1. Stiffness falls with depth (Fig. 7, 9).
-    let mesh: Vec<f64> = study.stiffness.iter().map(|s| s.mean_mesh_n_per_m).collect();
+    let mesh: Vec<f64> = study
+        .stiffness
+        .iter()
+        .map(|s| s.mean_mesh_n_per_m)
+        .collect();
     let pair: Vec<f64> = study
         .stiffness
         .iter()
@@ -769,7 +814,11 @@ fn check_claims(study: &Reproduction) -> Vec<Claim> {
     let healthy_curve = &study.stiffness[healthy].cracked_pair;
     let mut entry_rows = Vec::new();
     let mut entry_holds = true;
-    for s in study.stiffness.iter().filter(|s| s.depth_m > 0.0 && !s.cracked_pair.is_empty()) {
+    for s in study
+        .stiffness
+        .iter()
+        .filter(|s| s.depth_m > 0.0 && !s.cracked_pair.is_empty())
+    {
         let (mut best_abs, mut best_rel) = ((0.0, f64::MIN), (0.0, f64::MIN));
         for (&(angle, k), &(_, k0)) in s.cracked_pair.iter().zip(healthy_curve) {
             let loss = k0 - k;
@@ -925,8 +974,16 @@ fn check_claims(study: &Reproduction) -> Vec<Claim> {
     });
 
     // 5. Sidebands f_mesh +- k f_shaft appear and grow with depth (Fig. 13).
-    let disp_sb: Vec<f64> = study.responses.iter().map(|r| r.displacement.sideband_sum).collect();
-    let accel_sb: Vec<f64> = study.responses.iter().map(|r| r.accel.sideband_sum).collect();
+    let disp_sb: Vec<f64> = study
+        .responses
+        .iter()
+        .map(|r| r.displacement.sideband_sum)
+        .collect();
+    let accel_sb: Vec<f64> = study
+        .responses
+        .iter()
+        .map(|r| r.accel.sideband_sum)
+        .collect();
     let disp_sb_rel: Vec<f64> = study
         .responses
         .iter()
@@ -968,9 +1025,8 @@ fn check_claims(study: &Reproduction) -> Vec<Claim> {
     });
 
     // 6. RMS linear in depth, 7. kurtosis sudden (quadratic) at severe cracks (Fig. 14).
-    let series = |f: &dyn Fn(&DepthResponse) -> f64| -> Vec<f64> {
-        study.responses.iter().map(f).collect()
-    };
+    let series =
+        |f: &dyn Fn(&DepthResponse) -> f64| -> Vec<f64> { study.responses.iter().map(f).collect() };
     let rms_disp = series(&|r| r.displacement.rms);
     let rms_accel = series(&|r| r.accel.rms);
     let kurt_disp = series(&|r| r.displacement.kurtosis);
@@ -986,9 +1042,20 @@ fn check_claims(study: &Reproduction) -> Vec<Claim> {
     let (lin_a, quad_a) = fits(&rms_accel);
     let rms_linear = r2(&lin_d) >= LINEAR_R2_LIMIT && r2(&lin_a) >= LINEAR_R2_LIMIT;
     // The same fits over the paper's depth range only (its deepest crack and shallower).
-    let paper_max_mm = 1e3 * study.params.paper_depths_m.iter().copied().fold(0.0, f64::max);
-    let in_paper_range = depths_mm.iter().take_while(|d| **d <= paper_max_mm + 1e-9).count();
-    let paper_fit = |y: &[f64], degree| PolynomialFit::fit(&depths_mm[..in_paper_range], &y[..in_paper_range], degree);
+    let paper_max_mm = 1e3
+        * study
+            .params
+            .paper_depths_m
+            .iter()
+            .copied()
+            .fold(0.0, f64::max);
+    let in_paper_range = depths_mm
+        .iter()
+        .take_while(|d| **d <= paper_max_mm + 1e-9)
+        .count();
+    let paper_fit = |y: &[f64], degree| {
+        PolynomialFit::fit(&depths_mm[..in_paper_range], &y[..in_paper_range], degree)
+    };
     let paper_lin_d = paper_fit(&rms_disp, 1);
     let paper_lin_a = paper_fit(&rms_accel, 1);
     claims.push(Claim {
@@ -1031,7 +1098,8 @@ fn check_claims(study: &Reproduction) -> Vec<Claim> {
         let (shallow, deep) = rises(k);
         deep > 0.0 && deep >= 2.0 * shallow.abs() && (r2(quad) - r2(lin) >= 0.05 || r2(lin) < 0.9)
     };
-    let kurt_holds = sudden(&kurt_disp, &klin_d, &kquad_d) && sudden(&kurt_accel, &klin_a, &kquad_a);
+    let kurt_holds =
+        sudden(&kurt_disp, &klin_d, &kquad_d) && sudden(&kurt_accel, &klin_a, &kquad_a);
     let fmt_depth = |d: Option<f64>| d.map_or("never".to_owned(), |d| format!("{d:.2} mm"));
     claims.push(Claim {
         id: "kurtosis_sudden_at_severe_cracks",
@@ -1101,7 +1169,11 @@ mod tests {
         }
         assert!((quad.r_squared - 1.0).abs() < 1e-12);
         let line = PolynomialFit::fit(&x, &y, 1).expect("fit");
-        assert!(line.r_squared < 0.99 && line.r_squared > 0.5, "{}", line.r_squared);
+        assert!(
+            line.r_squared < 0.99 && line.r_squared > 0.5,
+            "{}",
+            line.r_squared
+        );
         assert!(PolynomialFit::fit(&x[..2], &y[..2], 2).is_none());
     }
 
@@ -1111,12 +1183,22 @@ mod tests {
     fn impulse_period_of_a_pulse_train() {
         let period = 50;
         let x: Vec<f64> = (0..1000)
-            .map(|n| if n % period == 7 { 1.0 } else { 0.01 * ((n % 5) as f64) })
+            .map(|n| {
+                if n % period == 7 {
+                    1.0
+                } else {
+                    0.01 * ((n % 5) as f64)
+                }
+            })
             .collect();
         assert_eq!(dominant_period_samples(&x, 10, 99), Some(period));
         let times = impulse_times_s(&x, period, 1000.0);
         assert_eq!(times.len(), 20);
-        assert!(times.windows(2).all(|w| ((w[1] - w[0]) - 0.05).abs() < 1e-12));
+        assert!(
+            times
+                .windows(2)
+                .all(|w| ((w[1] - w[0]) - 0.05).abs() < 1e-12)
+        );
         assert!((times[0] - 0.007).abs() < 1e-12);
     }
 
@@ -1160,7 +1242,10 @@ mod tests {
         };
         assert!(matches!(
             deep.validate(&config),
-            Err(ReproductionError::Invalid { field: "paper_depths_m", .. })
+            Err(ReproductionError::Invalid {
+                field: "paper_depths_m",
+                ..
+            })
         ));
         assert!(ReproductionParams::default().validate(&config).is_ok());
     }
