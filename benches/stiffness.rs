@@ -46,6 +46,18 @@ fn bench(c: &mut Criterion) {
             black_box(sum)
         })
     });
+    // What the dynamics does on a crack change: the tabulated engine rebuilds the cracked
+    // tooth's section tables and its compliance table over the whole path of contact (1025
+    // nodes), after which every stiffness of the revolution is an interpolation.
+    let mut tabulated =
+        MeshStiffness::new(&params, &material, &crack(1.2e-3), Quadrature::default()).unwrap();
+    tabulated.tabulate();
+    c.bench_function("stiffness/crack_change/tabulated", |b| {
+        b.iter(|| {
+            depth = if depth > 2.0e-3 { 1.0e-3 } else { depth + 1e-6 };
+            tabulated.set_cracks(black_box(&crack(depth))).unwrap();
+        })
+    });
     // The full revolution table the CLI prints (3000 rows at 0.1 deg, both pairs, healthy
     // reference too, with component breakdowns).
     c.bench_function("stiffness/table/revolution_0.1deg", |b| {

@@ -299,7 +299,7 @@ fn severed_tooth_is_an_error() {
     );
 }
 
-/// The tabulated engine (what the dynamics uses) interpolates the exact one to ~1e-10, healthy
+/// The tabulated engine (what the dynamics uses) interpolates the exact one to 1e-12, healthy
 /// and cracked, on both crack cases, and after a crack change.
 #[test]
 fn tabulated_stiffness_matches_exact() {

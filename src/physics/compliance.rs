@@ -128,6 +128,9 @@ pub struct SectionMoments {
     crack: Option<CrackSection>,
     /// Panel edges in increasing alpha (tip to root); `edges.len() = panels + 1`.
     edges: Vec<f64>,
+    /// Tian's alpha of the kinks of the section thickness (where h = h_q and h = h_root): the
+    /// compliance as a function of the load position has a kink where the load passes them.
+    kinks: Vec<f64>,
     /// `suffix[i]` = moments of panels `i..` plus the root extension.
     suffix: Vec<Moments>,
     rule: GaussRule,
@@ -158,6 +161,7 @@ impl SectionMoments {
         breaks.retain(|&b| b > tip && b < root);
         breaks.sort_by(f64::total_cmp);
         breaks.dedup();
+        let kinks = breaks.clone();
         let panels = quadrature.panels_per_segment.max(1);
         let thickness = |a: f64| match crack {
             Some(c) => c.thickness_m(gear.half_thickness_m(a)),
@@ -191,6 +195,7 @@ impl SectionMoments {
             base_point_height_m: gear.base_point_height_m(),
             tip_alpha_rad: tip,
             crack,
+            kinks,
             suffix: Vec::new(),
             rule: GaussRule::new(quadrature.nodes_per_panel),
             edges,
@@ -250,6 +255,11 @@ impl SectionMoments {
 
     fn integrate_involute(&self, from: f64, to: f64) -> Moments {
         self.rule.integrate4(from, to, |a| self.integrand(a))
+    }
+
+    /// Tian's alpha of the kinks of this tooth's section thickness (none when healthy).
+    pub fn kinks_alpha_rad(&self) -> &[f64] {
+        &self.kinks
     }
 
     /// Moments of all sections from Tian's parameter `alpha` (the loaded section) down to the

@@ -77,32 +77,41 @@ struct CrackedTooth {
     table: Option<ComplianceTable>,
 }
 
-/// A tooth's compliance (beam + foundation, m/N) on a uniform grid of LOA positions covering
-/// the path of contact, read by 4-point Lagrange interpolation. The dynamics evaluates the
-/// stiffness millions of times per simulated second; this makes each evaluation a few
-/// multiplications instead of a partial quadrature (relative error ~1e-11, see the test
+/// A tooth's compliance (beam + foundation, m/N) over the path of contact, on uniform grids
+/// read by 4-point Lagrange interpolation. The dynamics evaluates the stiffness millions of
+/// times per simulated second; this makes each evaluation a few multiplications instead of a
+/// partial quadrature. A cracked tooth's compliance has kinks where the load passes the ends of
+/// the cracked region; the table is split there (each piece its own grid, stencils one-sided at
+/// piece ends), so the interpolation stays ~1e-12 from the quadrature (test
 /// `tabulated_stiffness_matches_exact`).
 #[derive(Debug, Clone)]
 struct ComplianceTable {
+    /// Upper LOA limits of the pieces but the last, increasing.
+    splits_m: Vec<f64>,
+    pieces: Vec<TablePiece>,
+}
+
+#[derive(Debug, Clone)]
+struct TablePiece {
     start_m: f64,
     inverse_step_per_m: f64,
     values: Vec<f64>,
 }
 
-impl ComplianceTable {
-    /// Intervals over the path of contact.
-    const INTERVALS: usize = 2048;
-    /// Extra nodes on each side, so the 4-point stencil never leaves the table.
-    const PADDING: usize = 2;
-
-    fn build(from_m: f64, to_m: f64, compliance: impl Fn(f64) -> f64) -> Self {
-        let step = (to_m - from_m) / Self::INTERVALS as f64;
-        let start_m = from_m - Self::PADDING as f64 * step;
-        let values = (0..=Self::INTERVALS + 2 * Self::PADDING)
-            .map(|i| compliance(start_m + i as f64 * step))
+impl TablePiece {
+    fn build(from_m: f64, to_m: f64, intervals: usize, compliance: &impl Fn(f64) -> f64) -> Self {
+        let step = (to_m - from_m) / intervals as f64;
+        let values = (0..=intervals)
+            .map(|i| {
+                compliance(if i == intervals {
+                    to_m
+                } else {
+                    from_m + i as f64 * step
+                })
+            })
             .collect();
         Self {
-            start_m,
+            start_m: from_m,
             inverse_step_per_m: 1.0 / step,
             values,
         }
@@ -120,10 +129,47 @@ impl ComplianceTable {
             self.values[i + 1],
             self.values[i + 2],
         ];
-        // Cubic Lagrange through nodes -1, 0, 1, 2.
+        // Cubic Lagrange through nodes -1, 0, 1, 2 (t may leave [0, 1] at the piece ends).
         let (tm1, tp1, tm2) = (t - 1.0, t + 1.0, t - 2.0);
         -a * t * tm1 * tm2 / 6.0 + b * tp1 * tm1 * tm2 / 2.0 - c * tp1 * t * tm2 / 2.0
             + d * tp1 * t * tm1 / 6.0
+    }
+}
+
+impl ComplianceTable {
+    /// Intervals over the whole path of contact (shared among the pieces by length, at least 8
+    /// each).
+    const INTERVALS: usize = 1024;
+
+    fn build(from_m: f64, to_m: f64, kinks_m: &[f64], compliance: impl Fn(f64) -> f64) -> Self {
+        let mut edges: Vec<f64> = kinks_m
+            .iter()
+            .copied()
+            .filter(|&k| k > from_m + 1e-9 && k < to_m - 1e-9)
+            .collect();
+        edges.sort_by(f64::total_cmp);
+        edges.dedup_by(|a, b| (*a - *b).abs() < 1e-9);
+        let mut bounds = vec![from_m];
+        bounds.extend(&edges);
+        bounds.push(to_m);
+        let pieces = bounds
+            .windows(2)
+            .map(|w| {
+                let share = (w[1] - w[0]) / (to_m - from_m);
+                let intervals = ((Self::INTERVALS as f64 * share).ceil() as usize).max(8);
+                TablePiece::build(w[0], w[1], intervals, &compliance)
+            })
+            .collect();
+        Self {
+            splits_m: edges,
+            pieces,
+        }
+    }
+
+    #[inline]
+    fn at(&self, position_m: f64) -> f64 {
+        let piece = self.splits_m.partition_point(|&split| split <= position_m);
+        self.pieces[piece].at(position_m)
     }
 }
 
@@ -187,8 +233,9 @@ impl MeshStiffness {
     /// so that [`Self::pair_stiffness_n_per_m`] interpolates instead of integrating: what the
     /// dynamics wants. The stiffness tables of the CLI stay exact (untabulated).
     pub fn tabulate(&mut self) {
-        let tables = [GearSide::Driver, GearSide::Driven]
-            .map(|side| self.build_table(|s| self.exact_tooth_compliance_m_per_n(side, None, s)));
+        let tables = [GearSide::Driver, GearSide::Driven].map(|side| {
+            self.build_table(&[], |s| self.exact_tooth_compliance_m_per_n(side, None, s))
+        });
         self.healthy_tables = Some(tables);
         let mut cracks = std::mem::take(&mut self.cracks);
         for cracked in &mut cracks {
@@ -202,14 +249,30 @@ impl MeshStiffness {
         self.healthy_tables.is_some()
     }
 
-    fn build_table(&self, compliance: impl Fn(f64) -> f64) -> ComplianceTable {
+    fn build_table(&self, kinks_m: &[f64], compliance: impl Fn(f64) -> f64) -> ComplianceTable {
         let g = &self.geometry;
-        ComplianceTable::build(g.contact_start_m, g.contact_end_m, compliance)
+        ComplianceTable::build(g.contact_start_m, g.contact_end_m, kinks_m, compliance)
     }
 
     fn cracked_table(&self, cracked: &CrackedTooth) -> ComplianceTable {
-        self.build_table(|s| {
-            self.exact_tooth_compliance_m_per_n(cracked.crack.gear, Some(cracked), s)
+        // The load at LOA position s sits at Tian's alpha = -a1(s); invert a1 for each kink.
+        let g = &self.geometry;
+        let side = cracked.crack.gear;
+        let gear = g.gear(side);
+        let kinks_m: Vec<f64> = cracked
+            .strips
+            .iter()
+            .flat_map(|strip| strip.kinks_alpha_rad().iter().copied())
+            .map(|alpha| {
+                let roll = (-alpha + gear.base_half_angle_rad) * gear.base_radius_m;
+                match side {
+                    GearSide::Driver => roll,
+                    GearSide::Driven => g.line_of_action_m - roll,
+                }
+            })
+            .collect();
+        self.build_table(&kinks_m, |s| {
+            self.exact_tooth_compliance_m_per_n(side, Some(cracked), s)
         })
     }
 
