@@ -441,6 +441,94 @@ macro_rules! enum_param {
     };
 }
 
+macro_rules! sensor_enabled_param {
+    ($side:ident, $name:literal, $doc:literal) => {
+        ParamSpec {
+            name: $name,
+            kind: ParamKind::Bool,
+            description: $doc,
+            mutability: Mutability::StartupOnly,
+            get: |c| ParamValue::Bool(c.sensors.$side.enabled),
+            set: |c, v| {
+                c.sensors.$side.enabled = v.as_bool().ok_or_else(|| type_error(ParamKind::Bool))?;
+                Ok(())
+            },
+        }
+    };
+}
+
+macro_rules! sensor_preset_param {
+    ($side:ident, $name:literal) => {
+        ParamSpec {
+            name: $name,
+            kind: ParamKind::String,
+            description: "Sensor preset: iis3dwb, adxl1002 or ideal (default: adxl1002)",
+            mutability: Mutability::StartupOnly,
+            get: |c| ParamValue::String(c.sensors.$side.preset.name().to_owned()),
+            set: |c, v| {
+                let text = v.as_str().ok_or_else(|| type_error(ParamKind::String))?;
+                c.sensors.$side.preset = text.parse::<SensorPreset>().map_err(|e| e.to_string())?;
+                Ok(())
+            },
+        }
+    };
+}
+
+macro_rules! sensor_noise_param {
+    ($side:ident, $name:literal) => {
+        ParamSpec {
+            name: $name,
+            kind: ParamKind::Double,
+            description: "White-noise density, m/s^2/sqrt(Hz), 0..1 (default: the preset's; adxl1002 2.45e-4)",
+            mutability: Mutability::Runtime,
+            get: |c| {
+                ParamValue::Double(c.sensors.$side.accelerometer_config().noise_density_mps2_per_sqrt_hz)
+            },
+            set: |c, v| {
+                let x = v.as_f64().ok_or_else(|| type_error(ParamKind::Double))?;
+                if !(x.is_finite() && (0.0..=1.0).contains(&x)) {
+                    return Err(format!("{x} is outside 0..1 m/s^2/sqrt(Hz)"));
+                }
+                c.sensors.$side.noise_density_mps2_per_sqrt_hz = Some(x);
+                Ok(())
+            },
+        }
+    };
+}
+
+macro_rules! sensor_mounting_param {
+    ($side:ident, $name:literal) => {
+        ParamSpec {
+            name: $name,
+            kind: ParamKind::String,
+            description: "Sensor axes of the model's x, y, z, e.g. \"+x,+y,+z\" (a rotation: signed permutation, determinant +1) (default: +x,+y,+z)",
+            mutability: Mutability::StartupOnly,
+            get: |c| ParamValue::String(mounting_text(&c.sensors.$side.mounting)),
+            set: |c, v| {
+                let text = v.as_str().ok_or_else(|| type_error(ParamKind::String))?;
+                c.sensors.$side.mounting = parse_mounting(text)?;
+                Ok(())
+            },
+        }
+    };
+}
+
+macro_rules! sensor_gravity_param {
+    ($side:ident, $name:literal) => {
+        ParamSpec {
+            name: $name,
+            kind: ParamKind::Bool,
+            description: "Add gravity (+g on sensor z, REP-145) where the preset senses it (default: true)",
+            mutability: Mutability::StartupOnly,
+            get: |c| ParamValue::Bool(c.sensors.$side.gravity),
+            set: |c, v| {
+                c.sensors.$side.gravity = v.as_bool().ok_or_else(|| type_error(ParamKind::Bool))?;
+                Ok(())
+            },
+        }
+    };
+}
+
 /// Every parameter of the gearbox, in `ros2 param list` order.
 pub static PARAMETERS: &[ParamSpec] = &[
     double_param!(
@@ -719,142 +807,24 @@ pub static PARAMETERS: &[ParamSpec] = &[
             Ok(())
         },
     },
-    ParamSpec {
-        name: "sensor.driver.enabled",
-        kind: ParamKind::Bool,
-        description: "Accelerometer fitted at the driver's bearing (default: true)",
-        mutability: Mutability::StartupOnly,
-        get: |c| ParamValue::Bool(c.sensors.driver.enabled),
-        set: |c, v| {
-            c.sensors.driver.enabled = v.as_bool().ok_or_else(|| type_error(ParamKind::Bool))?;
-            Ok(())
-        },
-    },
-    ParamSpec {
-        name: "sensor.driver.preset",
-        kind: ParamKind::String,
-        description: "Sensor preset: iis3dwb, adxl1002 or ideal (default: adxl1002)",
-        mutability: Mutability::StartupOnly,
-        get: |c| ParamValue::String(c.sensors.driver.preset.name().to_owned()),
-        set: |c, v| {
-            let text = v.as_str().ok_or_else(|| type_error(ParamKind::String))?;
-            c.sensors.driver.preset = text.parse::<SensorPreset>().map_err(|e| e.to_string())?;
-            Ok(())
-        },
-    },
-    ParamSpec {
-        name: "sensor.driver.noise_density_mps2_per_sqrt_hz",
-        kind: ParamKind::Double,
-        description: "White-noise density, m/s^2/sqrt(Hz) (default: the preset's; adxl1002 2.45e-4)",
-        mutability: Mutability::Runtime,
-        get: |c| {
-            ParamValue::Double(
-                c.sensors
-                    .driver
-                    .accelerometer_config()
-                    .noise_density_mps2_per_sqrt_hz,
-            )
-        },
-        set: |c, v| {
-            let x = v.as_f64().ok_or_else(|| type_error(ParamKind::Double))?;
-            if !(x.is_finite() && (0.0..=1.0).contains(&x)) {
-                return Err(format!("{x} is outside 0..1 m/s^2/sqrt(Hz)"));
-            }
-            c.sensors.driver.noise_density_mps2_per_sqrt_hz = Some(x);
-            Ok(())
-        },
-    },
-    ParamSpec {
-        name: "sensor.driver.mounting",
-        kind: ParamKind::String,
-        description: "Sensor axes of the model's x, y, z, e.g. \"+x,+y,+z\" (a rotation: signed permutation, determinant +1) (default: +x,+y,+z)",
-        mutability: Mutability::StartupOnly,
-        get: |c| ParamValue::String(mounting_text(&c.sensors.driver.mounting)),
-        set: |c, v| {
-            let text = v.as_str().ok_or_else(|| type_error(ParamKind::String))?;
-            c.sensors.driver.mounting = parse_mounting(text)?;
-            Ok(())
-        },
-    },
-    ParamSpec {
-        name: "sensor.driver.gravity",
-        kind: ParamKind::Bool,
-        description: "Add gravity (+g on sensor z, REP-145) where the preset senses it (default: true)",
-        mutability: Mutability::StartupOnly,
-        get: |c| ParamValue::Bool(c.sensors.driver.gravity),
-        set: |c, v| {
-            c.sensors.driver.gravity = v.as_bool().ok_or_else(|| type_error(ParamKind::Bool))?;
-            Ok(())
-        },
-    },
-    ParamSpec {
-        name: "sensor.driven.enabled",
-        kind: ParamKind::Bool,
-        description: "Accelerometer fitted at the driven's bearing (default: false)",
-        mutability: Mutability::StartupOnly,
-        get: |c| ParamValue::Bool(c.sensors.driven.enabled),
-        set: |c, v| {
-            c.sensors.driven.enabled = v.as_bool().ok_or_else(|| type_error(ParamKind::Bool))?;
-            Ok(())
-        },
-    },
-    ParamSpec {
-        name: "sensor.driven.preset",
-        kind: ParamKind::String,
-        description: "Sensor preset: iis3dwb, adxl1002 or ideal (default: adxl1002)",
-        mutability: Mutability::StartupOnly,
-        get: |c| ParamValue::String(c.sensors.driven.preset.name().to_owned()),
-        set: |c, v| {
-            let text = v.as_str().ok_or_else(|| type_error(ParamKind::String))?;
-            c.sensors.driven.preset = text.parse::<SensorPreset>().map_err(|e| e.to_string())?;
-            Ok(())
-        },
-    },
-    ParamSpec {
-        name: "sensor.driven.noise_density_mps2_per_sqrt_hz",
-        kind: ParamKind::Double,
-        description: "White-noise density, m/s^2/sqrt(Hz) (default: the preset's; adxl1002 2.45e-4)",
-        mutability: Mutability::Runtime,
-        get: |c| {
-            ParamValue::Double(
-                c.sensors
-                    .driven
-                    .accelerometer_config()
-                    .noise_density_mps2_per_sqrt_hz,
-            )
-        },
-        set: |c, v| {
-            let x = v.as_f64().ok_or_else(|| type_error(ParamKind::Double))?;
-            if !(x.is_finite() && (0.0..=1.0).contains(&x)) {
-                return Err(format!("{x} is outside 0..1 m/s^2/sqrt(Hz)"));
-            }
-            c.sensors.driven.noise_density_mps2_per_sqrt_hz = Some(x);
-            Ok(())
-        },
-    },
-    ParamSpec {
-        name: "sensor.driven.mounting",
-        kind: ParamKind::String,
-        description: "Sensor axes of the model's x, y, z, e.g. \"+x,+y,+z\" (a rotation: signed permutation, determinant +1) (default: +x,+y,+z)",
-        mutability: Mutability::StartupOnly,
-        get: |c| ParamValue::String(mounting_text(&c.sensors.driven.mounting)),
-        set: |c, v| {
-            let text = v.as_str().ok_or_else(|| type_error(ParamKind::String))?;
-            c.sensors.driven.mounting = parse_mounting(text)?;
-            Ok(())
-        },
-    },
-    ParamSpec {
-        name: "sensor.driven.gravity",
-        kind: ParamKind::Bool,
-        description: "Add gravity (+g on sensor z, REP-145) where the preset senses it (default: true)",
-        mutability: Mutability::StartupOnly,
-        get: |c| ParamValue::Bool(c.sensors.driven.gravity),
-        set: |c, v| {
-            c.sensors.driven.gravity = v.as_bool().ok_or_else(|| type_error(ParamKind::Bool))?;
-            Ok(())
-        },
-    },
+    sensor_enabled_param!(
+        driver,
+        "sensor.driver.enabled",
+        "Accelerometer fitted at the driver's bearing (default: true)"
+    ),
+    sensor_preset_param!(driver, "sensor.driver.preset"),
+    sensor_noise_param!(driver, "sensor.driver.noise_density_mps2_per_sqrt_hz"),
+    sensor_mounting_param!(driver, "sensor.driver.mounting"),
+    sensor_gravity_param!(driver, "sensor.driver.gravity"),
+    sensor_enabled_param!(
+        driven,
+        "sensor.driven.enabled",
+        "Accelerometer fitted at the driven gear's bearing (default: false)"
+    ),
+    sensor_preset_param!(driven, "sensor.driven.preset"),
+    sensor_noise_param!(driven, "sensor.driven.noise_density_mps2_per_sqrt_hz"),
+    sensor_mounting_param!(driven, "sensor.driven.mounting"),
+    sensor_gravity_param!(driven, "sensor.driven.gravity"),
     count_param!(
         "features.window_revolutions",
         features.window_revolutions,
