@@ -6,10 +6,12 @@
 //! - [`config`] holds the validated configuration and the ROS 2 params-file loader.
 //! - [`report`] draws plots.
 //! - [`ros`] holds the ROS 2 plumbing: `--ros-args`, the node, parameters, QoS, shutdown.
+//! - [`dataset`] generates labelled Parquet datasets from sweep specs.
 //! - [`cli`] holds the command-line tools (thin I/O over the layers above).
 
 pub mod cli;
 pub mod config;
+pub mod dataset;
 pub mod msgs;
 pub mod physics;
 pub mod recording;

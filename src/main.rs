@@ -25,6 +25,10 @@ fn main() -> ExitCode {
             gearbox_sim::cli::simulate::run(args, &mut out).map_err(Into::into)
         }
         Command::Bench(args) => gearbox_sim::cli::bench::run(args, &mut out).map_err(Into::into),
+        Command::Dataset(args) => {
+            gearbox_sim::cli::dataset::run(args, &mut out).map_err(Into::into)
+        }
+        Command::Bag(args) => gearbox_sim::cli::bag::run(args, &mut out).map_err(Into::into),
     };
     let result = result.and_then(|()| out.flush().map_err(Into::into));
     match result {
@@ -75,6 +79,12 @@ fn exit_code(e: &anyhow::Error) -> u8 {
                 .is_some_and(|e| e.is_usage())
             || cause
                 .downcast_ref::<gearbox_sim::cli::bench::BenchCommandError>()
+                .is_some_and(|e| e.is_usage())
+            || cause
+                .downcast_ref::<gearbox_sim::cli::dataset::DatasetCommandError>()
+                .is_some_and(|e| e.is_usage())
+            || cause
+                .downcast_ref::<gearbox_sim::cli::bag::BagCommandError>()
                 .is_some_and(|e| e.is_usage())
     });
     if usage { 2 } else { 1 }

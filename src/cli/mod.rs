@@ -1,7 +1,9 @@
 //! The command-line tools. Each subcommand turns its raw flags into a validated configuration
 //! before any work starts, writes results to stdout (or a file) and diagnostics to stderr.
 
+pub mod bag;
 pub mod bench;
+pub mod dataset;
 pub mod features;
 pub mod simulate;
 pub mod stiffness;
@@ -34,6 +36,10 @@ pub enum Command {
     Simulate(Box<simulate::SimulateArgs>),
     /// Measure the real-time factor and the error of each integrator mode.
     Bench(bench::BenchArgs),
+    /// Generate a labelled dataset (Parquet tables and a manifest) from a sweep spec.
+    Dataset(dataset::DatasetArgs),
+    /// Work on rosbags (repair a bag whose writer was killed).
+    Bag(bag::BagArgs),
 }
 
 /// Flags shared by the commands that build a gearbox configuration.

@@ -1,0 +1,284 @@
+//! Labelled datasets for fault-diagnosis ML: a sweep over crack depth, angle and gear, load,
+//! speed, sensor preset and noise seed, each run simulated for a set duration and written as
+//! Parquet tables (features with labels, raw windows, labels) plus a manifest.
+//!
+//! Layers: [`spec`] parses the YAML spec, [`sweep`] expands it into runs (pure: seeds derive
+//! from the spec seed and the run index), [`run`] simulates one run (pure), [`writer`] encodes
+//! its tables as Parquet bytes, [`manifest`] owns the directory (temporary names, renames,
+//! records, manifest). [`execute`] runs a shard of the sweep on a pool of threads.
+//!
+//! Determinism: a run's files depend only on the spec and its index, whatever `jobs` and
+//! however sharded.
+
+pub mod manifest;
+pub mod run;
+pub mod spec;
+pub mod sweep;
+pub mod writer;
+
+use std::collections::BTreeMap;
+use std::path::PathBuf;
+use std::sync::Mutex;
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+
+pub use manifest::{DatasetDir, Manifest, RunRecord};
+pub use run::{FeatureRow, RawWindow, RunLabels, RunOutput, simulate_run};
+pub use spec::{DatasetSpec, Draw, GroupSpec};
+pub use sweep::{RunPlan, Shard, plan_run, plan_runs, run_config};
+
+/// Errors of the dataset generator; each names the key, run or file concerned.
+#[derive(Debug, thiserror::Error)]
+pub enum DatasetError {
+    /// The spec is invalid at `key`.
+    #[error("dataset spec: `{key}`: {reason}")]
+    Spec {
+        /// The key path, e.g. `groups[1].grid.crack_depth_m`.
+        key: String,
+        /// Why.
+        reason: String,
+    },
+    /// A run's configuration is invalid.
+    #[error("dataset spec: run {run}: `{key}`: {reason}")]
+    RunConfig {
+        /// Run index.
+        run: u64,
+        /// The key (and value) that caused it.
+        key: String,
+        /// Why.
+        reason: String,
+    },
+    /// `--shard` is malformed.
+    #[error("--shard {value}: {reason}")]
+    Shard {
+        /// The value given.
+        value: String,
+        /// Why.
+        reason: String,
+    },
+    /// The output directory holds another spec.
+    #[error(
+        "{path}: the directory holds another spec (sha256 {existing_sha256}, given {given_sha256}); use a new --out"
+    )]
+    SpecMismatch {
+        /// The existing `spec.yaml`.
+        path: PathBuf,
+        /// Its hash.
+        existing_sha256: String,
+        /// The given spec's hash.
+        given_sha256: String,
+    },
+    /// The engine failed on a run.
+    #[error("run {run}: {source}")]
+    Engine {
+        /// Run index.
+        run: u64,
+        /// The cause.
+        source: crate::sim::SimError,
+    },
+    /// The raw samples of a window were not all there (an engine invariant broke).
+    #[error("run {run}: sensor {side}: raw samples of window {window} are missing")]
+    WindowMismatch {
+        /// Run index.
+        run: u64,
+        /// Sensor side.
+        side: &'static str,
+        /// Window index.
+        window: u32,
+    },
+    /// A table could not be encoded.
+    #[error("{table} table: {reason}")]
+    Parquet {
+        /// Which table.
+        table: &'static str,
+        /// Why.
+        reason: String,
+    },
+    /// A run's bag could not be written.
+    #[error("run {run}: bag: {source}")]
+    Bag {
+        /// Run index.
+        run: u64,
+        /// The cause.
+        source: crate::recording::BagError,
+    },
+    /// A run record is unreadable.
+    #[error("{path}: unreadable run record: {reason}")]
+    Record {
+        /// The file.
+        path: PathBuf,
+        /// Why.
+        reason: String,
+    },
+    /// A file operation failed.
+    #[error("{path}: {source}")]
+    Io {
+        /// The file.
+        path: PathBuf,
+        /// The cause.
+        source: std::io::Error,
+    },
+}
+
+impl DatasetError {
+    /// Whether the user has to fix the spec or the command line (exit code 2).
+    pub fn is_usage(&self) -> bool {
+        matches!(
+            self,
+            DatasetError::Spec { .. }
+                | DatasetError::RunConfig { .. }
+                | DatasetError::Shard { .. }
+                | DatasetError::SpecMismatch { .. }
+        )
+    }
+}
+
+/// Writes an optional rosbag of a run into a directory (the run's bag directory) and returns
+/// the files it wrote (relative names) with their SHA-256; supplied by the caller so that
+/// this layer does not depend on the node's topics.
+pub type BagHook<'a> = &'a (
+        dyn Fn(
+    &RunPlan,
+    &crate::config::GearboxConfig,
+    &std::path::Path,
+) -> Result<BTreeMap<String, String>, DatasetError>
+            + Sync
+    );
+
+/// What [`execute`] did.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct ExecuteSummary {
+    /// Runs of this shard.
+    pub shard_runs: u64,
+    /// Runs found complete and skipped.
+    pub skipped: u64,
+    /// Runs simulated now.
+    pub completed: u64,
+    /// Simulated seconds of the runs simulated now.
+    pub simulated_s: f64,
+    /// Bytes written by the runs simulated now.
+    pub bytes: u64,
+    /// The manifest, if the whole spec is now complete.
+    pub manifest: Option<Manifest>,
+}
+
+/// Options of [`execute`].
+pub struct ExecuteOptions<'a> {
+    /// Worker threads (at least 1).
+    pub jobs: usize,
+    /// Which runs.
+    pub shard: Shard,
+    /// Called after each run completes, with (runs done now, runs to do now).
+    pub on_run: &'a (dyn Fn(u64, u64) + Sync),
+    /// Writes a run's bag when the spec asks for bags.
+    pub bag: Option<BagHook<'a>>,
+}
+
+/// Validates every run of the shard, then simulates those not yet complete on `jobs` threads,
+/// writing each into `dir`; writes the manifest if the whole spec is then complete.
+pub fn execute(
+    spec: &DatasetSpec,
+    spec_text: &str,
+    dir: &DatasetDir,
+    options: &ExecuteOptions<'_>,
+) -> Result<ExecuteSummary, DatasetError> {
+    let mut todo = Vec::new();
+    let mut summary = ExecuteSummary::default();
+    for index in (0..spec.run_count()).filter(|i| options.shard.contains(*i)) {
+        let plan = plan_run(spec, index).expect("index below run_count");
+        // Every configuration is checked before any work starts.
+        let config = run_config(spec, &plan)?;
+        summary.shard_runs += 1;
+        if dir.completed(index)?.is_some() {
+            summary.skipped += 1;
+        } else {
+            todo.push((plan, config));
+        }
+    }
+    if spec.bags && options.bag.is_none() {
+        return Err(DatasetError::Spec {
+            key: "bags".into(),
+            reason: "this build cannot write bags per run".into(),
+        });
+    }
+    let next = AtomicUsize::new(0);
+    let failed = AtomicBool::new(false);
+    let done = AtomicUsize::new(0);
+    let results: Mutex<Vec<Result<RunRecord, DatasetError>>> = Mutex::new(Vec::new());
+    let total = todo.len() as u64;
+    (options.on_run)(0, total);
+    std::thread::scope(|scope| {
+        for _ in 0..options.jobs.max(1).min(todo.len().max(1)) {
+            scope.spawn(|| {
+                while !failed.load(Ordering::Relaxed) {
+                    let i = next.fetch_add(1, Ordering::Relaxed);
+                    let Some((plan, config)) = todo.get(i) else {
+                        break;
+                    };
+                    let result = one_run(spec, dir, plan, config, options.bag);
+                    if result.is_err() {
+                        failed.store(true, Ordering::Relaxed);
+                    }
+                    let finished = done.fetch_add(1, Ordering::Relaxed) as u64 + 1;
+                    results.lock().expect("no worker panics").push(result);
+                    (options.on_run)(finished, total);
+                }
+            });
+        }
+    });
+    let mut results = results.into_inner().expect("no worker panics");
+    // Report the error of the lowest run index, so that the message does not depend on timing.
+    results.sort_by_key(|r| match r {
+        Ok(record) => (1, record.index),
+        Err(_) => (0, 0),
+    });
+    for result in results {
+        let record = result?;
+        summary.completed += 1;
+        summary.simulated_s += record.simulated_s;
+        summary.bytes += record.bytes;
+    }
+    summary.manifest = dir.write_manifest_if_complete(spec, spec_text)?;
+    Ok(summary)
+}
+
+fn one_run(
+    spec: &DatasetSpec,
+    dir: &DatasetDir,
+    plan: &RunPlan,
+    config: &crate::config::GearboxConfig,
+    bag: Option<BagHook<'_>>,
+) -> Result<RunRecord, DatasetError> {
+    let output = simulate_run(config, plan, spec.duration_s, spec.raw_windows)?;
+    let mut tables = vec![("features", writer::features_parquet(&output)?)];
+    if spec.raw_windows {
+        tables.push(("raw", writer::raw_parquet(&output)?));
+    }
+    tables.push(("labels", writer::labels_parquet(&output)?));
+    let mut extra = BTreeMap::new();
+    if spec.bags
+        && let Some(write_bag) = bag
+    {
+        let relative = DatasetDir::bag_dir(plan.index);
+        let bag_dir = dir.root().join(&relative);
+        // A bag left by an interrupted attempt is redone.
+        if bag_dir.exists() {
+            std::fs::remove_dir_all(&bag_dir).map_err(|source| DatasetError::Io {
+                path: bag_dir.clone(),
+                source,
+            })?;
+        }
+        for (file, hash) in write_bag(plan, config, &bag_dir)? {
+            extra.insert(format!("{relative}/{file}"), hash);
+        }
+    }
+    dir.write_run(
+        plan,
+        &tables,
+        extra,
+        (
+            output.features.len() as u64,
+            output.raw.len() as u64,
+            output.labels.duration_s,
+        ),
+    )
+}
