@@ -75,3 +75,6 @@ float64 sideband_level_factor
 float64 sideband_index
 # Envelope-spectrum amplitude at the tracked shaft frequency, m/s^2.
 float64 envelope_tracked_shaft_amplitude_mps2
+
+# Whole revolutions of the tracked gear averaged in the time-synchronous average.
+uint32 tsa_revolutions

@@ -6,6 +6,7 @@
 //! - [`config`] holds the validated configuration and the ROS 2 params-file loader.
 //! - [`report`] draws plots.
 //! - [`ros`] holds the ROS 2 plumbing: `--ros-args`, the node, parameters, QoS, shutdown.
+//! - [`topics`] turns engine blocks into the stamped messages of every topic (pure).
 //! - [`cli`] holds the command-line tools (thin I/O over the layers above).
 
 pub mod cli;
@@ -18,3 +19,4 @@ pub mod ros;
 pub mod sensor;
 pub mod signal;
 pub mod sim;
+pub mod topics;

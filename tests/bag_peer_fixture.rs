@@ -167,6 +167,7 @@ fn write_peer_bag(dir: &Path, version: MetadataVersion) -> usize {
                 sideband_level_factor: 0.18,
                 sideband_index: 0.11,
                 envelope_tracked_shaft_amplitude_mps2: 0.07,
+                tsa_revolutions: 32,
             };
             bag.write(features, &feat, t).unwrap();
             expected.push(json!({"topic": "/gearbox/features", "log_time": t, "msg": feat}));

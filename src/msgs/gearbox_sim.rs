@@ -97,6 +97,8 @@ pub struct GearFaultFeatures {
     pub sideband_index: f64,
     /// Envelope-spectrum amplitude at the tracked shaft frequency, m/s^2.
     pub envelope_tracked_shaft_amplitude_mps2: f64,
+    /// Whole revolutions of the tracked gear averaged in the TSA.
+    pub tsa_revolutions: u32,
 }
 
 impl GearFaultFeatures {
