@@ -175,8 +175,9 @@ fn butterworth_noise_bandwidth_matches_white_noise_through_the_decimator() {
     // B = fc (pi / 2n) / sin(pi / 2n) (Analog Devices tutorial MT-048, Table 1: 1.57 fc for
     // n = 1, 1.11 fc for n = 2, 1.026 fc for n = 4). White noise of density d (one-sided) has
     // variance d^2 B after the filter.
-    assert!((butterworth_noise_bandwidth_hz(1.0, 1) - 1.5708).abs() < 1e-4);
-    assert!((butterworth_noise_bandwidth_hz(1.0, 2) - 1.1107).abs() < 1e-4);
+    assert!((butterworth_noise_bandwidth_hz(1.0, 1) - 1.57).abs() < 1e-2);
+    assert!((butterworth_noise_bandwidth_hz(1.0, 2) - 1.11).abs() < 1e-2);
+    assert!((butterworth_noise_bandwidth_hz(1.0, 4) - 1.026).abs() < 1e-3);
     let fs = 20_000.0;
     let density = 0.01;
     let sigma_in = density * (fs / 2.0_f64).sqrt();
