@@ -18,7 +18,13 @@ use crate::physics::{
 };
 use crate::report::plot::{Chart, PlotError, Series, draw_charts};
 use crate::sensor::SensorSample;
+use crate::recording::{BagConfig, BagError, BagSummary, BagWriter, QosProfile, Topic};
 use crate::sim::{Block, Gearbox, interpolate_sample};
+use crate::msgs::diagnostic_msgs::DiagnosticArray;
+use crate::msgs::gearbox_sim::{GearFaultFeatures, GearboxState, VibrationBatch};
+use crate::msgs::rosgraph_msgs::Clock;
+use crate::msgs::sensor_msgs::Imu;
+use crate::topics::{SimulatorStatus, TopicBuilder, TopicMessage, TopicPayload, TopicSettings};
 use std::collections::VecDeque;
 
 /// Flags of `gearbox_sim simulate`.
@@ -124,9 +130,30 @@ pub struct SimulateArgs {
     /// Seed of the sensors' random draws (overrides `seed` of the file).
     #[arg(long, value_name = "N")]
     seed: Option<u64>,
-    /// CSV file to write (stdout when absent).
+    /// CSV file to write (stdout when absent; with `--bag`, no CSV unless given).
     #[arg(long, value_name = "FILE.csv")]
     out: Option<PathBuf>,
+    /// Also record every topic the node publishes into this rosbag2 directory (MCAP storage,
+    /// sim-time stamps from 0 and `/clock`). Without `--sensor`, the sensors of the
+    /// configuration are fitted (the node's defaults).
+    #[arg(long, value_name = "DIR")]
+    bag: Option<PathBuf>,
+    /// metadata.yaml version of the bag: 8 (Humble to Jazzy) or 9 (Jazzy and later).
+    #[arg(long, value_name = "8|9", default_value_t = 8, requires = "bag")]
+    bag_version: u32,
+    /// Longest span of one MCAP chunk, s: a killed writer loses at most the chunk it was
+    /// filling (`gearbox_sim bag repair` restores the rest).
+    #[arg(
+        long,
+        value_name = "S",
+        default_value_t = 1.0,
+        allow_negative_numbers = true,
+        requires = "bag"
+    )]
+    bag_chunk_s: f64,
+    /// Namespace of the recorded topics (`/clock` and `/diagnostics` stay absolute).
+    #[arg(long, value_name = "NS", default_value = "/gearbox", requires = "bag")]
+    bag_namespace: String,
     /// Also draw the time response and the spectrum of the driver's y acceleration (.png/.svg).
     #[arg(long, value_name = "FILE")]
     plot: Option<PathBuf>,
@@ -157,6 +184,12 @@ pub enum SimulateCommandError {
     /// The plot could not be drawn.
     #[error(transparent)]
     Plot(#[from] PlotError),
+    /// The topic settings are invalid.
+    #[error(transparent)]
+    Topics(#[from] crate::topics::TopicError),
+    /// The bag could not be written.
+    #[error("--bag: {0}")]
+    Bag(#[from] BagError),
     /// Writing failed.
     #[error(transparent)]
     Io(#[from] std::io::Error),
@@ -165,7 +198,14 @@ pub enum SimulateCommandError {
 impl SimulateCommandError {
     /// Whether the user has to fix the command line (exit code 2).
     pub fn is_usage(&self) -> bool {
-        !matches!(self, SimulateCommandError::Io(_))
+        match self {
+            SimulateCommandError::Io(_) => false,
+            SimulateCommandError::Bag(e) => matches!(
+                e,
+                BagError::DirectoryNotEmpty { .. } | BagError::InvalidConfig { .. }
+            ),
+            _ => true,
+        }
     }
 }
 
@@ -216,6 +256,8 @@ pub struct SimulationPlan {
     pub schedule: InputSchedule,
     /// Output samples.
     pub samples: u64,
+    /// The bag to record, if any: directory, options, topic namespace.
+    pub bag: Option<(PathBuf, BagConfig, String)>,
 }
 
 /// Turns the flags into a validated configuration and schedule (no work done yet).
@@ -252,6 +294,8 @@ pub fn plan(args: &SimulateArgs) -> Result<SimulationPlan, SimulateCommandError>
         )?;
     }
     match args.sensor.as_deref() {
+        // A bag holds the node's topics, so it keeps the configured sensors.
+        None if args.bag.is_some() => {}
         None | Some("none") => {
             config.sensors.driver.enabled = false;
             config.sensors.driven.enabled = false;
@@ -351,10 +395,41 @@ pub fn plan(args: &SimulateArgs) -> Result<SimulationPlan, SimulateCommandError>
             }
         }
     }
+    let bag = match &args.bag {
+        None => None,
+        Some(dir) => {
+            let metadata_version = super::bag::metadata_version(args.bag_version).ok_or_else(|| {
+                flag_error("--bag-version", args.bag_version, "must be 8 or 9")
+            })?;
+            if !(args.bag_chunk_s.is_finite() && args.bag_chunk_s > 0.0 && args.bag_chunk_s <= 3600.0)
+            {
+                return Err(flag_error(
+                    "--bag-chunk-s",
+                    args.bag_chunk_s,
+                    "must be in (0, 3600] s",
+                ));
+            }
+            let bag_config = BagConfig {
+                metadata_version,
+                chunk_duration_ns: (args.bag_chunk_s * 1e9).round() as u64,
+                ..BagConfig::default()
+            };
+            bag_config.validate()?;
+            let namespace = normalize_namespace(&args.bag_namespace).ok_or_else(|| {
+                flag_error(
+                    "--bag-namespace",
+                    &args.bag_namespace,
+                    "must be `/` or an absolute name of [A-Za-z0-9_/] without a trailing `/`",
+                )
+            })?;
+            Some((dir.clone(), bag_config, namespace))
+        }
+    };
     Ok(SimulationPlan {
         config,
         schedule,
         samples,
+        bag,
     })
 }
 
@@ -442,12 +517,30 @@ pub fn run(args: &SimulateArgs, out: &mut dyn Write) -> Result<(), SimulateComma
     }
     let rows = (args.duration_s * row_rate).round() as u64;
     let progress = progress_bar(rows);
+    let mut recorder = match &plan.bag {
+        Some((dir, bag_config, namespace)) => Some(TopicRecorder::create(
+            dir,
+            bag_config.clone(),
+            &plan.config,
+            &engine,
+            namespace,
+            &TopicSettings {
+                publish_clock: true,
+                ..TopicSettings::default()
+            },
+        )?),
+        None => None,
+    };
+    // With a bag, CSV only into an explicit --out.
+    let csv = args.out.is_some() || recorder.is_none();
     let mut file_out;
+    let mut no_csv = std::io::sink();
     let sink: &mut dyn Write = match &args.out {
         Some(path) => {
             file_out = std::io::BufWriter::new(std::fs::File::create(path)?);
             &mut file_out
         }
+        None if !csv => &mut no_csv,
         None => out,
     };
     let mut header = COLUMNS.join(",");
@@ -472,8 +565,15 @@ pub fn run(args: &SimulateArgs, out: &mut dyn Write) -> Result<(), SimulateComma
     while written < rows {
         block.clear();
         engine.advance(batch, &mut block)?;
+        // The bag first: a CSV row seen by a reader means its block reached the bag writer.
+        if let Some(recorder) = &mut recorder {
+            recorder.push(&block, &engine)?;
+        }
         let model_now = engine.dynamics().model();
         let mut emit = |s: &DynamicsSample, sensors: &[SensorSample]| -> std::io::Result<()> {
+            if !csv {
+                return Ok(());
+            }
             write_row(&mut line, s, model_now.driver_torque_nm(s.load_torque_nm));
             line.pop();
             for sample in sensors {
@@ -542,6 +642,16 @@ pub fn run(args: &SimulateArgs, out: &mut dyn Write) -> Result<(), SimulateComma
     sink.flush()?;
     if let Some(bar) = progress {
         bar.finish_and_clear();
+    }
+    if let Some(recorder) = recorder {
+        let summary = recorder.finish()?;
+        eprintln!(
+            "gearbox_sim: bag {}: {} messages on {} topics, {:.3} s",
+            summary.dir.display(),
+            summary.message_count,
+            summary.messages_per_topic.len(),
+            summary.duration_ns as f64 * 1e-9
+        );
     }
     report_fallback(engine.dynamics());
     if let (Some(path), Some(p)) = (&args.plot, plot) {
@@ -644,4 +754,214 @@ fn draw(
         spectrum_chart.y_range = Some((peak * 1e-6, peak * 2.0));
     }
     draw_charts(path, &[time_chart, spectrum_chart], 1400, 900)
+}
+
+/// `/` or an absolute ROS name without a trailing `/`; returns it without a trailing `/`
+/// (`/` becomes the empty prefix).
+fn normalize_namespace(namespace: &str) -> Option<String> {
+    if namespace == "/" {
+        return Some(String::new());
+    }
+    let ok = namespace.starts_with('/')
+        && !namespace.ends_with('/')
+        && !namespace.contains("//")
+        && namespace
+            .chars()
+            .all(|c| c.is_ascii_alphanumeric() || c == '_' || c == '/');
+    ok.then(|| namespace.to_string())
+}
+
+/// The bag topic of each kind of message the node publishes.
+struct RecordedTopics {
+    imu: [Option<Topic<Imu>>; 2],
+    vibration: [Option<Topic<VibrationBatch>>; 2],
+    features: Topic<GearFaultFeatures>,
+    ground_truth: Topic<GearboxState>,
+    diagnostics: Topic<DiagnosticArray>,
+    clock: Option<Topic<Clock>>,
+}
+
+/// Records the node's topics ([`TopicBuilder`]) into a rosbag2: the same messages the node
+/// publishes, with log time = the simulated instant each message is complete
+/// ([`TopicMessage::due_ns`]) and sim-time stamps.
+pub struct TopicRecorder {
+    bag: BagWriter,
+    builder: TopicBuilder,
+    topics: RecordedTopics,
+    messages: Vec<TopicMessage>,
+    status: SimulatorStatus,
+}
+
+impl TopicRecorder {
+    /// Creates the bag in `dir` with a topic for every message `engine`'s sensors and
+    /// `settings` produce; relative topic names go under `namespace` (`""` = the root).
+    pub fn create(
+        dir: &std::path::Path,
+        bag_config: BagConfig,
+        config: &GearboxConfig,
+        engine: &Gearbox,
+        namespace: &str,
+        settings: &TopicSettings,
+    ) -> Result<Self, SimulateCommandError> {
+        // Sim time: t = 0 is the first output sample.
+        let builder = TopicBuilder::new(config, settings, engine, 0)?;
+        let mut bag = BagWriter::create(dir, bag_config)?;
+        let name = |relative: &str| {
+            if relative.starts_with('/') {
+                relative.to_string()
+            } else {
+                format!("{namespace}/{relative}")
+            }
+        };
+        use crate::topics as t;
+        let mut imu = [None, None];
+        let mut vibration = [None, None];
+        for side in [GearSide::Driver, GearSide::Driven] {
+            if engine.sensor(side).is_none() {
+                continue;
+            }
+            let (imu_topic, vibration_topic) = match side {
+                GearSide::Driver => (t::IMU_TOPIC, t::VIBRATION_TOPIC),
+                GearSide::Driven => (t::DRIVEN_IMU_TOPIC, t::DRIVEN_VIBRATION_TOPIC),
+            };
+            let i = side_index(side);
+            imu[i] = Some(bag.add_topic::<Imu>(&name(imu_topic), &QosProfile::sensor_data())?);
+            vibration[i] = Some(
+                bag.add_topic::<VibrationBatch>(&name(vibration_topic), &QosProfile::sensor_data())?,
+            );
+        }
+        let topics = RecordedTopics {
+            imu,
+            vibration,
+            features: bag
+                .add_topic::<GearFaultFeatures>(&name(t::FEATURES_TOPIC), &QosProfile::reliable(10))?,
+            ground_truth: bag
+                .add_topic::<GearboxState>(&name(t::GROUND_TRUTH_TOPIC), &QosProfile::reliable(10))?,
+            diagnostics: bag
+                .add_topic::<DiagnosticArray>(t::DIAGNOSTICS_TOPIC, &QosProfile::reliable(10))?,
+            clock: if settings.publish_clock {
+                Some(bag.add_topic::<Clock>(t::CLOCK_TOPIC, &QosProfile::clock())?)
+            } else {
+                None
+            },
+        };
+        Ok(Self {
+            bag,
+            builder,
+            topics,
+            messages: Vec::new(),
+            status: SimulatorStatus::default(),
+        })
+    }
+
+    /// Records the messages `block` completes (call with every block, in order).
+    pub fn push(&mut self, block: &Block, engine: &Gearbox) -> Result<(), BagError> {
+        self.messages.clear();
+        self.builder
+            .push(block, engine, &self.status, &mut self.messages);
+        let topics = &self.topics;
+        for message in &self.messages {
+            let time_ns = message.due_ns.max(0) as u64;
+            match &message.payload {
+                TopicPayload::Imu(side, msg) => {
+                    if let Some(topic) = topics.imu[side_index(*side)] {
+                        self.bag.write(topic, msg, time_ns)?;
+                    }
+                }
+                TopicPayload::Vibration(side, msg) => {
+                    if let Some(topic) = topics.vibration[side_index(*side)] {
+                        self.bag.write(topic, msg, time_ns)?;
+                    }
+                }
+                TopicPayload::Features(msg) => self.bag.write(topics.features, msg, time_ns)?,
+                TopicPayload::GroundTruth(msg) => {
+                    self.bag.write(topics.ground_truth, msg, time_ns)?
+                }
+                TopicPayload::Diagnostics(msg) => {
+                    self.bag.write(topics.diagnostics, msg, time_ns)?
+                }
+                TopicPayload::Clock(msg) => {
+                    if let Some(topic) = topics.clock {
+                        self.bag.write(topic, msg, time_ns)?;
+                    }
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// Closes the bag (summary, metadata.yaml).
+    pub fn finish(self) -> Result<BagSummary, BagError> {
+        self.bag.finish()
+    }
+}
+
+/// Writes the bag of a dataset run into `dir` (the hook of `gearbox_sim dataset`): every
+/// topic of the node under `/gearbox`, metadata version 8, and returns its files with their
+/// SHA-256.
+pub fn dataset_bag_writer(
+    plan: &crate::dataset::RunPlan,
+    config: &GearboxConfig,
+    duration_s: f64,
+    dir: &std::path::Path,
+) -> Result<std::collections::BTreeMap<String, String>, crate::dataset::DatasetError> {
+    use crate::dataset::DatasetError;
+    let bag_error = |source| DatasetError::Bag {
+        run: plan.index,
+        source,
+    };
+    let engine_error = |source| DatasetError::Engine {
+        run: plan.index,
+        source,
+    };
+    let mut engine = Gearbox::new(config, config.constant_inputs()).map_err(engine_error)?;
+    let settings = TopicSettings {
+        publish_clock: true,
+        ..TopicSettings::default()
+    };
+    let mut recorder = TopicRecorder::create(
+        dir,
+        BagConfig::default(),
+        config,
+        &engine,
+        "/gearbox",
+        &settings,
+    )
+    .map_err(|e| match e {
+        SimulateCommandError::Bag(source) => bag_error(source),
+        other => DatasetError::Bag {
+            run: plan.index,
+            source: BagError::InvalidConfig {
+                field: "topics",
+                value: other.to_string(),
+                reason: "topic settings rejected",
+            },
+        },
+    })?;
+    let model_rate = engine.model_rate_hz();
+    let total = (duration_s * model_rate).round() as usize;
+    let batch = ((0.01 * model_rate).round() as usize).max(1);
+    let mut block = Block::default();
+    let mut done = 0;
+    while done < total {
+        let n = batch.min(total - done);
+        block.clear();
+        engine.advance(n, &mut block).map_err(engine_error)?;
+        recorder.push(&block, &engine).map_err(bag_error)?;
+        done += n;
+    }
+    let summary = recorder.finish().map_err(bag_error)?;
+    let mut files = std::collections::BTreeMap::new();
+    for path in [summary.mcap_path.clone(), dir.join("metadata.yaml")] {
+        let bytes = std::fs::read(&path).map_err(|source| DatasetError::Io {
+            path: path.clone(),
+            source,
+        })?;
+        let name = path
+            .file_name()
+            .map(|n| n.to_string_lossy().into_owned())
+            .unwrap_or_default();
+        files.insert(name, crate::dataset::manifest::sha256_hex(&bytes));
+    }
+    Ok(files)
 }

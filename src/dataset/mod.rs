@@ -132,17 +132,16 @@ impl DatasetError {
     }
 }
 
-/// Writes an optional rosbag of a run into a directory (the run's bag directory) and returns
-/// the files it wrote (relative names) with their SHA-256; supplied by the caller so that
-/// this layer does not depend on the node's topics.
-pub type BagHook<'a> = &'a (
-        dyn Fn(
+/// Writes the rosbag of a run (plan, configuration, duration in s) into a directory and
+/// returns the files it wrote (names relative to that directory) with their SHA-256; supplied
+/// by the caller so that this layer does not depend on the node's topics.
+pub type BagHook<'a> = &'a (dyn Fn(
     &RunPlan,
     &crate::config::GearboxConfig,
+    f64,
     &std::path::Path,
 ) -> Result<BTreeMap<String, String>, DatasetError>
-            + Sync
-    );
+         + Sync);
 
 /// What [`execute`] did.
 #[derive(Debug, Clone, Default, PartialEq)]
@@ -267,7 +266,7 @@ fn one_run(
                 source,
             })?;
         }
-        for (file, hash) in write_bag(plan, config, &bag_dir)? {
+        for (file, hash) in write_bag(plan, config, spec.duration_s, &bag_dir)? {
             extra.insert(format!("{relative}/{file}"), hash);
         }
     }
