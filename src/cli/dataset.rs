@@ -82,6 +82,8 @@ pub fn run(args: &DatasetArgs, out: &mut dyn Write) -> Result<(), DatasetCommand
         Some(n) => n,
         None => std::thread::available_parallelism().map_or(1, |n| n.get()),
     };
+    // Nothing is written before every run of the shard is known to be valid.
+    crate::dataset::plan_shard(&spec, shard)?;
     let dir = DatasetDir::open(&args.out, &text)?;
     let bar = progress_bar();
     let on_run = |done: u64, total: u64| {

@@ -12,18 +12,18 @@ use clap::Args;
 
 use super::ConfigArgs;
 use crate::config::GearboxConfig;
-use crate::physics::GearSide;
-use crate::physics::{
-    DynamicsSample, DynamicsSimulator, InputSchedule, IntegratorMode, PhysicsError, Profile,
-};
-use crate::report::plot::{Chart, PlotError, Series, draw_charts};
-use crate::sensor::SensorSample;
-use crate::recording::{BagConfig, BagError, BagSummary, BagWriter, QosProfile, Topic};
-use crate::sim::{Block, Gearbox, interpolate_sample};
 use crate::msgs::diagnostic_msgs::DiagnosticArray;
 use crate::msgs::gearbox_sim::{GearFaultFeatures, GearboxState, VibrationBatch};
 use crate::msgs::rosgraph_msgs::Clock;
 use crate::msgs::sensor_msgs::Imu;
+use crate::physics::GearSide;
+use crate::physics::{
+    DynamicsSample, DynamicsSimulator, InputSchedule, IntegratorMode, PhysicsError, Profile,
+};
+use crate::recording::{BagConfig, BagError, BagSummary, BagWriter, QosProfile, Topic};
+use crate::report::plot::{Chart, PlotError, Series, draw_charts};
+use crate::sensor::SensorSample;
+use crate::sim::{Block, Gearbox, interpolate_sample};
 use crate::topics::{SimulatorStatus, TopicBuilder, TopicMessage, TopicPayload, TopicSettings};
 use std::collections::VecDeque;
 
@@ -398,10 +398,11 @@ pub fn plan(args: &SimulateArgs) -> Result<SimulationPlan, SimulateCommandError>
     let bag = match &args.bag {
         None => None,
         Some(dir) => {
-            let metadata_version = super::bag::metadata_version(args.bag_version).ok_or_else(|| {
-                flag_error("--bag-version", args.bag_version, "must be 8 or 9")
-            })?;
-            if !(args.bag_chunk_s.is_finite() && args.bag_chunk_s > 0.0 && args.bag_chunk_s <= 3600.0)
+            let metadata_version = super::bag::metadata_version(args.bag_version)
+                .ok_or_else(|| flag_error("--bag-version", args.bag_version, "must be 8 or 9"))?;
+            if !(args.bag_chunk_s.is_finite()
+                && args.bag_chunk_s > 0.0
+                && args.bag_chunk_s <= 3600.0)
             {
                 return Err(flag_error(
                     "--bag-chunk-s",
@@ -826,17 +827,23 @@ impl TopicRecorder {
             };
             let i = side_index(side);
             imu[i] = Some(bag.add_topic::<Imu>(&name(imu_topic), &QosProfile::sensor_data())?);
-            vibration[i] = Some(
-                bag.add_topic::<VibrationBatch>(&name(vibration_topic), &QosProfile::sensor_data())?,
-            );
+            vibration[i] =
+                Some(bag.add_topic::<VibrationBatch>(
+                    &name(vibration_topic),
+                    &QosProfile::sensor_data(),
+                )?);
         }
         let topics = RecordedTopics {
             imu,
             vibration,
-            features: bag
-                .add_topic::<GearFaultFeatures>(&name(t::FEATURES_TOPIC), &QosProfile::reliable(10))?,
-            ground_truth: bag
-                .add_topic::<GearboxState>(&name(t::GROUND_TRUTH_TOPIC), &QosProfile::reliable(10))?,
+            features: bag.add_topic::<GearFaultFeatures>(
+                &name(t::FEATURES_TOPIC),
+                &QosProfile::reliable(10),
+            )?,
+            ground_truth: bag.add_topic::<GearboxState>(
+                &name(t::GROUND_TRUTH_TOPIC),
+                &QosProfile::reliable(10),
+            )?,
             diagnostics: bag
                 .add_topic::<DiagnosticArray>(t::DIAGNOSTICS_TOPIC, &QosProfile::reliable(10))?,
             clock: if settings.publish_clock {

@@ -135,13 +135,15 @@ impl DatasetError {
 /// Writes the rosbag of a run (plan, configuration, duration in s) into a directory and
 /// returns the files it wrote (names relative to that directory) with their SHA-256; supplied
 /// by the caller so that this layer does not depend on the node's topics.
-pub type BagHook<'a> = &'a (dyn Fn(
+pub type BagHook<'a> = &'a (
+        dyn Fn(
     &RunPlan,
     &crate::config::GearboxConfig,
     f64,
     &std::path::Path,
 ) -> Result<BTreeMap<String, String>, DatasetError>
-         + Sync);
+            + Sync
+    );
 
 /// What [`execute`] did.
 #[derive(Debug, Clone, Default, PartialEq)]
@@ -172,6 +174,21 @@ pub struct ExecuteOptions<'a> {
     pub bag: Option<BagHook<'a>>,
 }
 
+/// Plans and validates every run of `shard` (before any file is touched).
+pub fn plan_shard(
+    spec: &DatasetSpec,
+    shard: Shard,
+) -> Result<Vec<(RunPlan, crate::config::GearboxConfig)>, DatasetError> {
+    (0..spec.run_count())
+        .filter(|i| shard.contains(*i))
+        .map(|index| {
+            let plan = plan_run(spec, index).expect("index below run_count");
+            let config = run_config(spec, &plan)?;
+            Ok((plan, config))
+        })
+        .collect()
+}
+
 /// Validates every run of the shard, then simulates those not yet complete on `jobs` threads,
 /// writing each into `dir`; writes the manifest if the whole spec is then complete.
 pub fn execute(
@@ -182,12 +199,10 @@ pub fn execute(
 ) -> Result<ExecuteSummary, DatasetError> {
     let mut todo = Vec::new();
     let mut summary = ExecuteSummary::default();
-    for index in (0..spec.run_count()).filter(|i| options.shard.contains(*i)) {
-        let plan = plan_run(spec, index).expect("index below run_count");
-        // Every configuration is checked before any work starts.
-        let config = run_config(spec, &plan)?;
+    // Every configuration is checked before any work starts.
+    for (plan, config) in plan_shard(spec, options.shard)? {
         summary.shard_runs += 1;
-        if dir.completed(index)?.is_some() {
+        if dir.completed(plan.index)?.is_some() {
             summary.skipped += 1;
         } else {
             todo.push((plan, config));

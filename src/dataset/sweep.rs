@@ -189,9 +189,14 @@ pub fn run_config(spec: &DatasetSpec, plan: &RunPlan) -> Result<GearboxConfig, D
         }
     }
     config.sensors.seed = plan.noise_seed;
-    config
-        .validate()
-        .map_err(|e| config_error(format!("{group_at} (run {})", plan.index), e))?;
+    config.validate().map_err(|e| {
+        let settings: Vec<String> = plan
+            .settings
+            .iter()
+            .map(|(axis, value)| format!("{group_at}.{axis} = {value}"))
+            .collect();
+        config_error(settings.join(", "), e)
+    })?;
     if !(config.sensors.driver.enabled || config.sensors.driven.enabled) {
         return Err(DatasetError::RunConfig {
             run: plan.index,
