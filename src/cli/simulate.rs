@@ -562,13 +562,28 @@ pub fn run(args: &SimulateArgs, out: &mut dyn Write) -> Result<(), SimulateComma
     let mut line = String::with_capacity(640);
     let mut written = 0u64;
     let mut pending_model: VecDeque<DynamicsSample> = VecDeque::new();
+    let mut bag_samples_left = if recorder.is_some() {
+        plan.samples as usize
+    } else {
+        0
+    };
     let mut pending_sensor: [VecDeque<SensorSample>; 2] = [VecDeque::new(), VecDeque::new()];
-    while written < rows {
+    while written < rows || bag_samples_left > 0 {
         block.clear();
-        engine.advance(batch, &mut block)?;
+        // The bag holds exactly the requested duration; the CSV may need a little more
+        // (the sensors' rows lag the model's).
+        let step = if bag_samples_left > 0 {
+            batch.min(bag_samples_left)
+        } else {
+            batch
+        };
+        engine.advance(step, &mut block)?;
         // The bag first: a CSV row seen by a reader means its block reached the bag writer.
-        if let Some(recorder) = &mut recorder {
+        if let Some(recorder) = &mut recorder
+            && bag_samples_left > 0
+        {
             recorder.push(&block, &engine)?;
+            bag_samples_left -= step;
         }
         let model_now = engine.dynamics().model();
         let mut emit = |s: &DynamicsSample, sensors: &[SensorSample]| -> std::io::Result<()> {
