@@ -194,3 +194,21 @@ fn run_configurations_are_validated_with_the_run_and_key() {
         Err(DatasetError::RunConfig { key, .. }) if key.contains("sensor")
     ));
 }
+
+#[test]
+fn the_default_spec_is_class_balanced_and_valid() {
+    // The imbalance the seed paper (Sec. 1) says synthetic data should fix: every class of
+    // launch_configs/dataset_balanced.yaml has the same number of runs, and every run's
+    // configuration is valid (crack depths below the severed-tooth limit, known presets).
+    let text = include_str!("../launch_configs/dataset_balanced.yaml");
+    let spec = DatasetSpec::parse(text).unwrap();
+    let mut per_label = std::collections::BTreeMap::new();
+    for run in plan_runs(&spec) {
+        run_config(&spec, &run).unwrap();
+        *per_label.entry(run.label.clone()).or_insert(0u64) += 1;
+    }
+    assert!(per_label.len() >= 4, "{per_label:?}");
+    assert!(per_label.contains_key("healthy"));
+    let counts: Vec<u64> = per_label.values().copied().collect();
+    assert!(counts.iter().all(|&c| c == counts[0]), "{per_label:?}");
+}
