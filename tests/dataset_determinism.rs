@@ -11,11 +11,12 @@ use std::time::{Duration, Instant};
 
 const BIN: &str = env!("CARGO_BIN_EXE_gearbox_sim");
 
-/// Four short runs, two classes, a random axis, a sensor choice.
+/// Four short runs, two classes, a random axis, a sensor choice, a bag per run.
 const SPEC: &str = "
 name: determinism
 seed: 3
 duration_s: 0.3
+bags: true
 parameters:
   features.window_revolutions: 4
   simulation.settling_time_s: 0.05

@@ -918,72 +918,84 @@ impl TopicRecorder {
     }
 }
 
-/// Writes the bag of a dataset run into `dir` (the hook of `gearbox_sim dataset`): every
-/// topic of the node under `/gearbox`, metadata version 8, and returns its files with their
-/// SHA-256.
+/// A run's bag for `gearbox_sim dataset`: every topic of the node under `/gearbox`, metadata
+/// version 8, recorded while the run is simulated.
+struct DatasetBag {
+    recorder: TopicRecorder,
+    run: u64,
+}
+
+impl crate::dataset::BlockRecorder for DatasetBag {
+    fn push(
+        &mut self,
+        block: &Block,
+        engine: &Gearbox,
+    ) -> Result<(), crate::dataset::DatasetError> {
+        self.recorder
+            .push(block, engine)
+            .map_err(|source| crate::dataset::DatasetError::Bag {
+                run: self.run,
+                source,
+            })
+    }
+
+    fn finish(
+        self: Box<Self>,
+    ) -> Result<std::collections::BTreeMap<String, String>, crate::dataset::DatasetError> {
+        use crate::dataset::DatasetError;
+        let run = self.run;
+        let summary = self
+            .recorder
+            .finish()
+            .map_err(|source| DatasetError::Bag { run, source })?;
+        let mut files = std::collections::BTreeMap::new();
+        for path in [summary.mcap_path.clone(), summary.dir.join("metadata.yaml")] {
+            let bytes = std::fs::read(&path).map_err(|source| DatasetError::Io {
+                path: path.clone(),
+                source,
+            })?;
+            let name = path
+                .file_name()
+                .map(|n| n.to_string_lossy().into_owned())
+                .unwrap_or_default();
+            files.insert(name, crate::dataset::manifest::sha256_hex(&bytes));
+        }
+        Ok(files)
+    }
+}
+
+/// Opens the bag of a dataset run in `dir` (the hook of `gearbox_sim dataset`).
 pub fn dataset_bag_writer(
     plan: &crate::dataset::RunPlan,
     config: &GearboxConfig,
-    duration_s: f64,
+    engine: &Gearbox,
     dir: &std::path::Path,
-) -> Result<std::collections::BTreeMap<String, String>, crate::dataset::DatasetError> {
-    use crate::dataset::DatasetError;
-    let bag_error = |source| DatasetError::Bag {
-        run: plan.index,
-        source,
-    };
-    let engine_error = |source| DatasetError::Engine {
-        run: plan.index,
-        source,
-    };
-    let mut engine = Gearbox::new(config, config.constant_inputs()).map_err(engine_error)?;
+) -> Result<Box<dyn crate::dataset::BlockRecorder>, crate::dataset::DatasetError> {
     let settings = TopicSettings {
         publish_clock: true,
         ..TopicSettings::default()
     };
-    let mut recorder = TopicRecorder::create(
+    let recorder = TopicRecorder::create(
         dir,
         BagConfig::default(),
         config,
-        &engine,
+        engine,
         "/gearbox",
         &settings,
     )
-    .map_err(|e| match e {
-        SimulateCommandError::Bag(source) => bag_error(source),
-        other => DatasetError::Bag {
-            run: plan.index,
-            source: BagError::InvalidConfig {
+    .map_err(|e| crate::dataset::DatasetError::Bag {
+        run: plan.index,
+        source: match e {
+            SimulateCommandError::Bag(source) => source,
+            other => BagError::InvalidConfig {
                 field: "topics",
                 value: other.to_string(),
                 reason: "topic settings rejected",
             },
         },
     })?;
-    let model_rate = engine.model_rate_hz();
-    let total = (duration_s * model_rate).round() as usize;
-    let batch = ((0.01 * model_rate).round() as usize).max(1);
-    let mut block = Block::default();
-    let mut done = 0;
-    while done < total {
-        let n = batch.min(total - done);
-        block.clear();
-        engine.advance(n, &mut block).map_err(engine_error)?;
-        recorder.push(&block, &engine).map_err(bag_error)?;
-        done += n;
-    }
-    let summary = recorder.finish().map_err(bag_error)?;
-    let mut files = std::collections::BTreeMap::new();
-    for path in [summary.mcap_path.clone(), dir.join("metadata.yaml")] {
-        let bytes = std::fs::read(&path).map_err(|source| DatasetError::Io {
-            path: path.clone(),
-            source,
-        })?;
-        let name = path
-            .file_name()
-            .map(|n| n.to_string_lossy().into_owned())
-            .unwrap_or_default();
-        files.insert(name, crate::dataset::manifest::sha256_hex(&bytes));
-    }
-    Ok(files)
+    Ok(Box::new(DatasetBag {
+        recorder,
+        run: plan.index,
+    }))
 }

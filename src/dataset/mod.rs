@@ -21,6 +21,8 @@ use std::path::PathBuf;
 use std::sync::Mutex;
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 
+use crate::sim::{Block, Gearbox};
+
 pub use manifest::{DatasetDir, Manifest, RunRecord};
 pub use run::{FeatureRow, RawWindow, RunLabels, RunOutput, simulate_run};
 pub use spec::{DatasetSpec, Draw, GroupSpec};
@@ -132,16 +134,24 @@ impl DatasetError {
     }
 }
 
-/// Writes the rosbag of a run (plan, configuration, duration in s) into a directory and
-/// returns the files it wrote (names relative to that directory) with their SHA-256; supplied
-/// by the caller so that this layer does not depend on the node's topics.
+/// Records a run's engine blocks as it is simulated (a rosbag per run); supplied by the
+/// caller so that this layer does not depend on the node's topics or the bag format.
+pub trait BlockRecorder {
+    /// Records one block (called with every block of the run, in order).
+    fn push(&mut self, block: &Block, engine: &Gearbox) -> Result<(), DatasetError>;
+    /// Closes the recording; returns the files written (relative to its directory) with
+    /// their SHA-256.
+    fn finish(self: Box<Self>) -> Result<BTreeMap<String, String>, DatasetError>;
+}
+
+/// Opens the recorder of a run in a directory, for the engine just built.
 pub type BagHook<'a> = &'a (
         dyn Fn(
     &RunPlan,
     &crate::config::GearboxConfig,
-    f64,
+    &Gearbox,
     &std::path::Path,
-) -> Result<BTreeMap<String, String>, DatasetError>
+) -> Result<Box<dyn BlockRecorder>, DatasetError>
             + Sync
     );
 
@@ -262,18 +272,11 @@ fn one_run(
     config: &crate::config::GearboxConfig,
     bag: Option<BagHook<'_>>,
 ) -> Result<RunRecord, DatasetError> {
-    let output = simulate_run(config, plan, spec.duration_s, spec.raw_windows)?;
-    let mut tables = vec![("features", writer::features_parquet(&output)?)];
-    if spec.raw_windows {
-        tables.push(("raw", writer::raw_parquet(&output)?));
-    }
-    tables.push(("labels", writer::labels_parquet(&output)?));
     let mut extra = BTreeMap::new();
-    if spec.bags
-        && let Some(write_bag) = bag
-    {
-        let relative = DatasetDir::bag_dir(plan.index);
-        let bag_dir = dir.root().join(&relative);
+    let relative = DatasetDir::bag_dir(plan.index);
+    let bag_dir = dir.root().join(&relative);
+    let mut open_recorder = |engine: &Gearbox| -> Result<Box<dyn BlockRecorder>, DatasetError> {
+        let hook = bag.expect("checked before the runs start");
         // A bag left by an interrupted attempt is redone.
         if bag_dir.exists() {
             std::fs::remove_dir_all(&bag_dir).map_err(|source| DatasetError::Io {
@@ -281,10 +284,22 @@ fn one_run(
                 source,
             })?;
         }
-        for (file, hash) in write_bag(plan, config, spec.duration_s, &bag_dir)? {
-            extra.insert(format!("{relative}/{file}"), hash);
-        }
+        hook(plan, config, engine, &bag_dir)
+    };
+    let recorder: Option<run::RecorderFactory<'_>> = if spec.bags {
+        Some(&mut open_recorder)
+    } else {
+        None
+    };
+    let output = simulate_run(config, plan, spec.duration_s, spec.raw_windows, recorder)?;
+    for (file, hash) in &output.recorded_files {
+        extra.insert(format!("{relative}/{file}"), hash.clone());
     }
+    let mut tables = vec![("features", writer::features_parquet(&output)?)];
+    if spec.raw_windows {
+        tables.push(("raw", writer::raw_parquet(&output)?));
+    }
+    tables.push(("labels", writer::labels_parquet(&output)?));
     dir.write_run(
         plan,
         &tables,

@@ -1,8 +1,10 @@
 //! One run: the engine driven for the spec's duration, its feature windows, the raw sensor
 //! samples of each window and the labels (pure: configuration in, tables out).
 
-use super::DatasetError;
+use std::collections::BTreeMap;
+
 use super::sweep::RunPlan;
+use super::{BlockRecorder, DatasetError};
 use crate::config::GearboxConfig;
 use crate::physics::GearSide;
 use crate::sensor::SensorSample;
@@ -79,7 +81,14 @@ pub struct RunOutput {
     pub features: Vec<FeatureRow>,
     /// Raw windows (empty unless asked for), same order as `features`.
     pub raw: Vec<RawWindow>,
+    /// Files the recorder wrote (relative to its directory) with their SHA-256 (empty
+    /// without a recorder).
+    pub recorded_files: BTreeMap<String, String>,
 }
+
+/// Opens a [`BlockRecorder`] for the engine of a run, once it is built.
+pub type RecorderFactory<'a> =
+    &'a mut dyn FnMut(&Gearbox) -> Result<Box<dyn BlockRecorder>, DatasetError>;
 
 fn side_index(side: GearSide) -> usize {
     match side {
@@ -95,18 +104,24 @@ struct Pending {
     windows: u32,
 }
 
-/// Simulates `plan` with `config` for `duration_s` and collects its tables.
+/// Simulates `plan` with `config` for `duration_s` and collects its tables; every block also
+/// goes to the recorder `recorder` opens, if any.
 pub fn simulate_run(
     config: &GearboxConfig,
     plan: &RunPlan,
     duration_s: f64,
     keep_raw: bool,
+    recorder: Option<RecorderFactory<'_>>,
 ) -> Result<RunOutput, DatasetError> {
     let engine_error = |source| DatasetError::Engine {
         run: plan.index,
         source,
     };
     let mut engine = Gearbox::new(config, config.constant_inputs()).map_err(engine_error)?;
+    let mut recorder = match recorder {
+        Some(open) => Some(open(&engine)?),
+        None => None,
+    };
     let model_rate = engine.model_rate_hz();
     let total = (duration_s * model_rate).round() as usize;
     let batch = ((0.01 * model_rate).round() as usize).max(1);
@@ -121,6 +136,9 @@ pub fn simulate_run(
         block.clear();
         engine.advance(n, &mut block).map_err(engine_error)?;
         done += n;
+        if let Some(recorder) = &mut recorder {
+            recorder.push(&block, &engine)?;
+        }
         for side in [GearSide::Driver, GearSide::Driven] {
             let i = side_index(side);
             if keep_raw {
@@ -192,9 +210,14 @@ pub fn simulate_run(
         run_seed: plan.run_seed,
         duration_s: done as f64 / model_rate,
     };
+    let recorded_files = match recorder {
+        Some(recorder) => recorder.finish()?,
+        None => BTreeMap::new(),
+    };
     Ok(RunOutput {
         labels,
         features,
         raw,
+        recorded_files,
     })
 }
