@@ -212,3 +212,27 @@ fn the_default_spec_is_class_balanced_and_valid() {
     let counts: Vec<u64> = per_label.values().copied().collect();
     assert!(counts.iter().all(|&c| c == counts[0]), "{per_label:?}");
 }
+
+#[test]
+fn the_readme_example_spec_is_valid() {
+    // The example of README "Datasets" must stay a valid spec.
+    let readme = include_str!("../README.md");
+    let section = &readme[readme.find("### The spec").unwrap()..];
+    let start = section.find("```yaml\n").unwrap() + "```yaml\n".len();
+    let text = &section[start..start + section[start..].find("```").unwrap()];
+    let spec = DatasetSpec::parse(text).unwrap();
+    assert_eq!(spec.run_count(), 3 * 2 * 3 + 2 * 6);
+    for run in plan_runs(&spec) {
+        let config = run_config(&spec, &run).unwrap();
+        assert!(config.sensors.driven.enabled);
+    }
+}
+
+#[test]
+fn a_fixed_seed_parameter_gives_every_run_the_same_noise_seed() {
+    let spec = DatasetSpec::parse("parameters: {seed: 42}\ngroups:\n  - repeats: 3\n").unwrap();
+    for run in plan_runs(&spec) {
+        assert_eq!(run.noise_seed, 42);
+        assert_eq!(run_config(&spec, &run).unwrap().sensors.seed, 42);
+    }
+}

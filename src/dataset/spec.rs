@@ -351,7 +351,11 @@ impl DatasetSpec {
                         let at = format!("parameters.{name}");
                         if param_spec(&name).is_none() {
                             check_axis(&name, &at)?;
-                            return Err(invalid(&at, "use `seed` for noise seeds here"));
+                            return Err(invalid(
+                                &at,
+                                "`sensor`, `noise_seed` and `crack_gear` are axis aliases; here use \
+                                 `sensor.driver.preset`, `seed` or `crack.gear`",
+                            ));
                         }
                         spec.parameters.push((name, value(v, &at)?));
                     }

@@ -109,9 +109,12 @@ pub fn plan_run(spec: &DatasetSpec, index: u64) -> Option<RunPlan> {
         }
         // Drawn after the axes so that adding a noise-seed axis leaves the other draws alone.
         let mut noise_seed = rng.next_u64() >> 1;
-        if let Some((_, v)) = settings
+        // A seed fixed for every run (`parameters.seed`), or one of this run's axes.
+        let fixed = spec.parameters.iter().filter(|(name, _)| name == "seed");
+        let axis = settings
             .iter()
-            .find(|(a, _)| a == NOISE_SEED_AXIS || a == "seed")
+            .filter(|(a, _)| a == NOISE_SEED_AXIS || a == "seed");
+        if let Some((_, v)) = fixed.chain(axis).last()
             && let Some(seed) = v.as_i64()
         {
             noise_seed = seed as u64;
