@@ -7,11 +7,13 @@
 //! - [`report`] draws plots.
 //! - [`ros`] holds the ROS 2 plumbing: `--ros-args`, the node, parameters, QoS, shutdown.
 //! - [`topics`] turns engine blocks into the stamped messages of every topic (pure).
+//! - [`node`] is the ROS 2 node: parameters, real-time pacing, the publishing loop.
 //! - [`cli`] holds the command-line tools (thin I/O over the layers above).
 
 pub mod cli;
 pub mod config;
 pub mod msgs;
+pub mod node;
 pub mod physics;
 pub mod recording;
 pub mod report;

@@ -2,29 +2,46 @@
 //!
 //! Exit codes: 0 success (also when stdout is closed early, e.g. piped into `head`),
 //! 1 runtime failure, 2 bad command line or configuration.
+//!
+//! ROS arguments (`--ros-args ... [--]`) are split off first; clap sees the rest. With no
+//! subcommand the ROS 2 node runs.
 
 use std::io::{BufWriter, Write};
 use std::process::ExitCode;
 
 use clap::Parser;
 use gearbox_sim::cli::{Cli, Command};
+use gearbox_sim::ros::RosArgs;
 
 fn main() -> ExitCode {
-    let cli = Cli::parse();
+    let parsed = match RosArgs::parse(std::env::args()) {
+        Ok(parsed) => parsed,
+        Err(e) => {
+            eprintln!("gearbox_sim: error: {e}");
+            return ExitCode::from(2);
+        }
+    };
+    let cli = Cli::parse_from(&parsed.remaining);
     let stdout = std::io::stdout();
     let mut out = BufWriter::new(stdout.lock());
     let result: anyhow::Result<()> = match &cli.command {
-        Command::Stiffness(args) => {
+        None => gearbox_sim::cli::node::run(&cli.node, &parsed.ros)
+            .map(|_| ())
+            .map_err(Into::into),
+        Some(Command::Node(args)) => gearbox_sim::cli::node::run(args, &parsed.ros)
+            .map(|_| ())
+            .map_err(Into::into),
+        Some(Command::Stiffness(args)) => {
             gearbox_sim::cli::stiffness::run(args, &mut out).map_err(Into::into)
         }
-        Command::Features(args) => {
+        Some(Command::Features(args)) => {
             gearbox_sim::cli::features::run(args, &mut out).map_err(Into::into)
         }
-        Command::Params => gearbox_sim::cli::print_params(&mut out).map_err(Into::into),
-        Command::Simulate(args) => {
+        Some(Command::Params) => gearbox_sim::cli::print_params(&mut out).map_err(Into::into),
+        Some(Command::Simulate(args)) => {
             gearbox_sim::cli::simulate::run(args, &mut out).map_err(Into::into)
         }
-        Command::Bench(args) => gearbox_sim::cli::bench::run(args, &mut out).map_err(Into::into),
+        Some(Command::Bench(args)) => gearbox_sim::cli::bench::run(args, &mut out).map_err(Into::into),
     };
     let result = result.and_then(|()| out.flush().map_err(Into::into));
     match result {
@@ -75,6 +92,9 @@ fn exit_code(e: &anyhow::Error) -> u8 {
                 .is_some_and(|e| e.is_usage())
             || cause
                 .downcast_ref::<gearbox_sim::cli::bench::BenchCommandError>()
+                .is_some_and(|e| e.is_usage())
+            || cause
+                .downcast_ref::<gearbox_sim::node::NodeRunError>()
                 .is_some_and(|e| e.is_usage())
     });
     if usage { 2 } else { 1 }

@@ -423,7 +423,8 @@ pub struct TopicBuilder {
     previous_rejected: u64,
 }
 
-fn side_index(side: GearSide) -> usize {
+/// Index of a side in `[driver, driven]` arrays (as [`Block::sensors`]).
+pub fn side_index(side: GearSide) -> usize {
     match side {
         GearSide::Driver => 0,
         GearSide::Driven => 1,
@@ -553,6 +554,11 @@ impl TopicBuilder {
     /// The settings in use.
     pub fn settings(&self) -> &TopicSettings {
         &self.settings
+    }
+
+    /// Replaces the gear-mesh thresholds from the next diagnostics report on.
+    pub fn set_thresholds(&mut self, thresholds: DiagnosticThresholds) {
+        self.settings.thresholds = thresholds;
     }
 
     /// The stamp of simulated `t = 0`, ns.

@@ -3,6 +3,7 @@
 
 pub mod bench;
 pub mod features;
+pub mod node;
 pub mod simulate;
 pub mod stiffness;
 
@@ -15,15 +16,22 @@ use crate::config::{ConfigError, DEFAULT_NODE_NAME, GearboxConfig, ParamValue, V
 /// gearbox_sim: a spur gear pair with a tooth-root crack, simulated from first principles.
 #[derive(Debug, Parser)]
 #[command(name = "gearbox_sim", version, about, long_about = None)]
+#[command(args_conflicts_with_subcommands = true)]
 pub struct Cli {
-    /// What to do.
+    /// The node's flags when no subcommand is given.
+    #[command(flatten)]
+    pub node: node::NodeArgs,
+    /// What to do (default: run the ROS 2 node).
     #[command(subcommand)]
-    pub command: Command,
+    pub command: Option<Command>,
 }
 
 /// The subcommands.
 #[derive(Debug, Subcommand)]
 pub enum Command {
+    /// Run the ROS 2 node (the default): the gearbox in real time on ROS topics. ROS arguments
+    /// follow `--ros-args`.
+    Node(node::NodeArgs),
     /// Print the time-varying mesh stiffness over one revolution of the cracked gear.
     Stiffness(stiffness::StiffnessArgs),
     /// Compute the gear condition indicators of a CSV recording, window by window.

@@ -1,0 +1,672 @@
+//! The node's parameters: the gearbox registry ([`crate::config::PARAMETERS`]) plus the
+//! node-only ones ([`NODE_PARAMETERS`]), their start-up values from params files and `-p`, and
+//! the checks of run-time changes.
+//!
+//! One typing path: values reach the node as ros2-client [`ParameterValue`]s (`-p`, typed by
+//! rcl's rules in [`crate::ros::args`]) or as [`ParamValue`]s (params files, via
+//! [`crate::config::read_params_file`]); [`to_param_value`] / [`to_ros_value`] convert at this
+//! one boundary, and every value is applied through the registries' typed setters.
+
+use std::path::PathBuf;
+
+use ros2_client::ParameterValue;
+
+use crate::config::{
+    ConfigError, GearboxConfig, Mutability, PARAMETERS, ParamKind, ParamValue, ValueSource,
+    param_spec, read_params_file,
+};
+use crate::physics::{GearSide, InputSchedule, Profile};
+use crate::ros::args::RosArgs;
+use crate::ros::node::{ParameterSpec, USE_SIM_TIME};
+use crate::ros::RosArgsError;
+use crate::topics::{DiagnosticThresholds, TopicSettings};
+
+/// Default node name (before `__node` remapping).
+pub const NODE_NAME: &str = "gearbox_sim";
+
+/// Parameters of the gearbox that the running engine can change (everything else is fixed
+/// after start-up).
+pub const ENGINE_RUNTIME_PARAMETERS: &[&str] = &[
+    "crack_depth_m",
+    "load_torque_nm",
+    "driver_speed_rpm",
+    "sensor.driver.noise_density_mps2_per_sqrt_hz",
+    "sensor.driven.noise_density_mps2_per_sqrt_hz",
+];
+
+/// A linear crack growth over the run (`crack_growth.*`).
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct CrackGrowth {
+    /// Depth reached at the end of the growth, m (default: 0.0).
+    pub to_m: f64,
+    /// Duration of the growth, s; 0 = no growth (default: 0.0).
+    pub duration_s: f64,
+    /// Start of the growth, s of simulated time (default: 0.0).
+    pub start_s: f64,
+}
+
+/// Load torque steps over the run (`torque_steps.*`).
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct TorqueSteps {
+    /// Instants of the steps, s of simulated time, non-decreasing (default: []).
+    pub at_s: Vec<f64>,
+    /// Load torque from each instant on, N m (default: []).
+    pub torque_nm: Vec<f64>,
+}
+
+/// Settings of the node itself.
+#[derive(Debug, Clone, PartialEq)]
+pub struct NodeParams {
+    /// Simulated seconds per wall-clock second; 0 = as fast as the subscribers allow
+    /// (default: 1.0).
+    pub realtime_factor: f64,
+    /// The topics (rates, frames, diagnostics; `node_name` and `publish_clock` are set by the
+    /// node) (default: [`TopicSettings::default`]).
+    pub topics: TopicSettings,
+    /// rosbag2 directory to record every published topic into, empty for none (default: "").
+    pub record: String,
+    /// Crack growth profile (default: none).
+    pub crack_growth: CrackGrowth,
+    /// Torque steps (default: none).
+    pub torque_steps: TorqueSteps,
+}
+
+impl Default for NodeParams {
+    fn default() -> Self {
+        Self {
+            realtime_factor: 1.0,
+            topics: TopicSettings::default(),
+            record: String::new(),
+            crack_growth: CrackGrowth::default(),
+            torque_steps: TorqueSteps::default(),
+        }
+    }
+}
+
+/// Errors of the node's parameters, naming the parameter and where its value came from.
+#[derive(Debug, thiserror::Error)]
+pub enum NodeParamError {
+    /// A gearbox parameter is wrong (the message names the key and the file).
+    #[error(transparent)]
+    Config(#[from] ConfigError),
+    /// A node parameter has the wrong type.
+    #[error("parameter `{name}` in {origin} must be of type {expected}, got {got}")]
+    WrongType {
+        /// The name.
+        name: String,
+        /// Where it came from.
+        origin: ValueSource,
+        /// Declared type.
+        expected: ParamKind,
+        /// The value given.
+        got: String,
+    },
+    /// A node parameter value is not acceptable.
+    #[error("parameter `{name}` in {origin}: {reason}")]
+    Invalid {
+        /// The name.
+        name: String,
+        /// Where it came from.
+        origin: ValueSource,
+        /// Why.
+        reason: String,
+    },
+    /// A ROS name or argument is wrong.
+    #[error(transparent)]
+    Args(#[from] RosArgsError),
+}
+
+/// A node-only parameter: name, type, documentation, and access to its [`NodeParams`] field.
+pub struct NodeParamSpec {
+    /// Dotted name.
+    pub name: &'static str,
+    /// Declared type.
+    pub kind: ParamKind,
+    /// One-line description with unit and default.
+    pub description: &'static str,
+    /// Whether it may change at run time.
+    pub mutability: Mutability,
+    get: fn(&NodeParams) -> ParamValue,
+    set: fn(&mut NodeParams, &ParamValue) -> Result<(), String>,
+}
+
+impl std::fmt::Debug for NodeParamSpec {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("NodeParamSpec")
+            .field("name", &self.name)
+            .finish()
+    }
+}
+
+impl NodeParamSpec {
+    /// The parameter's current value.
+    pub fn get(&self, params: &NodeParams) -> ParamValue {
+        (self.get)(params)
+    }
+}
+
+const TYPE_ERROR: &str = "__type__";
+
+macro_rules! node_double {
+    ($name:literal, $($field:ident).+, $mutability:ident, $doc:literal) => {
+        NodeParamSpec {
+            name: $name,
+            kind: ParamKind::Double,
+            description: $doc,
+            mutability: Mutability::$mutability,
+            get: |p| ParamValue::Double(p.$($field).+),
+            set: |p, v| {
+                let x = v.as_f64().ok_or_else(|| TYPE_ERROR.to_string())?;
+                if !x.is_finite() {
+                    return Err(format!("{x} is not a finite number"));
+                }
+                p.$($field).+ = x;
+                Ok(())
+            },
+        }
+    };
+}
+
+macro_rules! node_string {
+    ($name:literal, $($field:ident).+, $doc:literal) => {
+        NodeParamSpec {
+            name: $name,
+            kind: ParamKind::String,
+            description: $doc,
+            mutability: Mutability::StartupOnly,
+            get: |p| ParamValue::String(p.$($field).+.clone()),
+            set: |p, v| {
+                p.$($field).+ = v.as_str().ok_or_else(|| TYPE_ERROR.to_string())?.to_string();
+                Ok(())
+            },
+        }
+    };
+}
+
+macro_rules! node_doubles {
+    ($name:literal, $($field:ident).+, $doc:literal) => {
+        NodeParamSpec {
+            name: $name,
+            kind: ParamKind::DoubleArray,
+            description: $doc,
+            mutability: Mutability::StartupOnly,
+            get: |p| ParamValue::DoubleArray(p.$($field).+.clone()),
+            set: |p, v| {
+                let x = v.as_f64_array().ok_or_else(|| TYPE_ERROR.to_string())?;
+                if let Some(bad) = x.iter().find(|x| !x.is_finite()) {
+                    return Err(format!("{bad} is not a finite number"));
+                }
+                p.$($field).+ = x;
+                Ok(())
+            },
+        }
+    };
+}
+
+/// Every node-only parameter, in `ros2 param list` order.
+pub static NODE_PARAMETERS: &[NodeParamSpec] = &[
+    node_double!(
+        "realtime_factor",
+        realtime_factor,
+        StartupOnly,
+        "Simulated seconds per wall-clock second, 0..1000; 0 = as fast as the subscribers allow (reliable QoS back-pressure); off 1.0 the node publishes /clock and stamps in sim time (default: 1.0)"
+    ),
+    node_double!(
+        "imu_rate_hz",
+        topics.imu_rate_hz,
+        StartupOnly,
+        "Rate of imu/data_raw, Hz, up to the sensor's output data rate (default: 1000.0)"
+    ),
+    node_double!(
+        "vibration_batch_s",
+        topics.vibration_batch_s,
+        StartupOnly,
+        "Length of one vibration batch, s (default: 0.01)"
+    ),
+    node_string!(
+        "frame_id",
+        topics.driver_frame_id,
+        "frame_id of the driver accelerometer (default: imu_link)"
+    ),
+    node_string!(
+        "driven_frame_id",
+        topics.driven_frame_id,
+        "frame_id of the driven-side accelerometer (default: driven_imu_link)"
+    ),
+    node_string!(
+        "gearbox_frame_id",
+        topics.gearbox_frame_id,
+        "frame_id of ground_truth (default: gearbox_link)"
+    ),
+    node_double!(
+        "diagnostics_period_s",
+        topics.diagnostics_period_s,
+        StartupOnly,
+        "Period of /diagnostics, s (default: 1.0)"
+    ),
+    node_double!(
+        "ground_truth_period_s",
+        topics.ground_truth_period_s,
+        StartupOnly,
+        "Period of ground_truth, s (default: 0.01)"
+    ),
+    node_double!(
+        "diagnostics.fm4_warn",
+        topics.thresholds.fm4_warn,
+        Runtime,
+        "FM4 at which the gear mesh status turns WARN (default: 3.5)"
+    ),
+    node_double!(
+        "diagnostics.fm4_error",
+        topics.thresholds.fm4_error,
+        Runtime,
+        "FM4 at which the gear mesh status turns ERROR (default: 4.5)"
+    ),
+    node_double!(
+        "diagnostics.na4_warn",
+        topics.thresholds.na4_warn,
+        Runtime,
+        "NA4 at which the gear mesh status turns WARN (default: 3.5)"
+    ),
+    node_double!(
+        "diagnostics.na4_error",
+        topics.thresholds.na4_error,
+        Runtime,
+        "NA4 at which the gear mesh status turns ERROR (default: 4.5)"
+    ),
+    node_string!(
+        "hardware_id",
+        topics.hardware_id,
+        "hardware_id of the diagnostic statuses (default: gearbox_sim)"
+    ),
+    node_string!(
+        "record",
+        record,
+        "rosbag2 directory (MCAP, metadata v8) recording every published topic, empty for none (default: '')"
+    ),
+    node_double!(
+        "crack_growth.to_m",
+        crack_growth.to_m,
+        StartupOnly,
+        "Crack depth reached at the end of the growth, m (default: 0.0)"
+    ),
+    node_double!(
+        "crack_growth.duration_s",
+        crack_growth.duration_s,
+        StartupOnly,
+        "Duration of the linear crack growth from crack_depth_m to crack_growth.to_m, s; 0 = no growth (default: 0.0)"
+    ),
+    node_double!(
+        "crack_growth.start_s",
+        crack_growth.start_s,
+        StartupOnly,
+        "Simulated time at which the crack starts to grow, s (default: 0.0)"
+    ),
+    node_doubles!(
+        "torque_steps.at_s",
+        torque_steps.at_s,
+        "Instants of load torque steps, s of simulated time, non-decreasing (default: [])"
+    ),
+    node_doubles!(
+        "torque_steps.torque_nm",
+        torque_steps.torque_nm,
+        "Load torque from each instant of torque_steps.at_s on, N m (default: [])"
+    ),
+];
+
+/// The node-only parameter `name`.
+pub fn node_param_spec(name: &str) -> Option<&'static NodeParamSpec> {
+    NODE_PARAMETERS.iter().find(|p| p.name == name)
+}
+
+impl NodeParams {
+    /// Sets one node parameter (type-checked; ranges are checked by [`Self::validate`]).
+    pub fn apply(
+        &mut self,
+        name: &str,
+        value: &ParamValue,
+        origin: &ValueSource,
+    ) -> Result<(), NodeParamError> {
+        let spec = node_param_spec(name).ok_or_else(|| NodeParamError::Invalid {
+            name: name.to_string(),
+            origin: origin.clone(),
+            reason: "not a node parameter".into(),
+        })?;
+        (spec.set)(self, value).map_err(|reason| {
+            if reason == TYPE_ERROR {
+                NodeParamError::WrongType {
+                    name: name.to_string(),
+                    origin: origin.clone(),
+                    expected: spec.kind,
+                    got: value.to_string(),
+                }
+            } else {
+                NodeParamError::Invalid {
+                    name: name.to_string(),
+                    origin: origin.clone(),
+                    reason,
+                }
+            }
+        })
+    }
+
+    /// Checks the ranges and the combinations.
+    pub fn validate(&self, origin: &ValueSource) -> Result<(), NodeParamError> {
+        let invalid = |name: &str, reason: String| NodeParamError::Invalid {
+            name: name.to_string(),
+            origin: origin.clone(),
+            reason,
+        };
+        if !(0.0..=1000.0).contains(&self.realtime_factor) {
+            return Err(invalid(
+                "realtime_factor",
+                format!("{} is outside 0..1000", self.realtime_factor),
+            ));
+        }
+        self.topics.validate().map_err(|e| match e {
+            crate::topics::TopicError::Invalid { field, reason, value } => {
+                invalid(field, format!("{value}: {reason}"))
+            }
+            other => invalid("imu_rate_hz", other.to_string()),
+        })?;
+        let g = &self.crack_growth;
+        if g.duration_s < 0.0 {
+            return Err(invalid(
+                "crack_growth.duration_s",
+                format!("{} s is negative", g.duration_s),
+            ));
+        }
+        if g.to_m < 0.0 {
+            return Err(invalid(
+                "crack_growth.to_m",
+                format!("{} m is not a non-negative length", g.to_m),
+            ));
+        }
+        if g.start_s < 0.0 {
+            return Err(invalid(
+                "crack_growth.start_s",
+                format!("{} s is negative", g.start_s),
+            ));
+        }
+        let steps = &self.torque_steps;
+        if steps.at_s.len() != steps.torque_nm.len() {
+            return Err(invalid(
+                "torque_steps.torque_nm",
+                format!(
+                    "{} values for {} instants in torque_steps.at_s",
+                    steps.torque_nm.len(),
+                    steps.at_s.len()
+                ),
+            ));
+        }
+        if steps.at_s.windows(2).any(|w| w[1] < w[0]) {
+            return Err(invalid(
+                "torque_steps.at_s",
+                "instants must not decrease".into(),
+            ));
+        }
+        if let Some(bad) = steps
+            .torque_nm
+            .iter()
+            .find(|t| !(0.0..=10_000.0).contains(*t))
+        {
+            return Err(invalid(
+                "torque_steps.torque_nm",
+                format!("{bad} N m is outside 0..10000 N m"),
+            ));
+        }
+        Ok(())
+    }
+
+    /// The input schedule of a run: the configured operating point, the crack growth and the
+    /// torque steps. The growth's final depth is checked against the severed-tooth limit.
+    pub fn schedule(&self, config: &GearboxConfig) -> Result<InputSchedule, NodeParamError> {
+        let mut schedule = config.constant_inputs();
+        let g = &self.crack_growth;
+        if g.duration_s > 0.0 {
+            let mut end = config.clone();
+            end.crack.depth_m = g.to_m;
+            end.validate().map_err(|e| NodeParamError::Invalid {
+                name: "crack_growth.to_m".into(),
+                origin: ValueSource::Configuration,
+                reason: e.to_string(),
+            })?;
+            schedule.crack_depth_m =
+                Profile::ramp(g.start_s, g.duration_s, config.crack.depth_m, g.to_m);
+        }
+        let steps = &self.torque_steps;
+        if !steps.at_s.is_empty() {
+            let mut knots = vec![(0.0, config.operating.load_torque_nm)];
+            let mut previous = config.operating.load_torque_nm;
+            for (&at, &torque) in steps.at_s.iter().zip(&steps.torque_nm) {
+                knots.push((at, previous));
+                knots.push((at, torque));
+                previous = torque;
+            }
+            // A step at t = 0 comes after the (0, base) knot: the later value holds.
+            schedule.load_torque_nm =
+                Profile::from_knots("torque_steps.at_s", knots).map_err(|e| {
+                    NodeParamError::Invalid {
+                        name: "torque_steps.at_s".into(),
+                        origin: ValueSource::Configuration,
+                        reason: e.to_string(),
+                    }
+                })?;
+        }
+        Ok(schedule)
+    }
+}
+
+/// A ros2-client value as a registry value (`NotSet` and byte arrays have no counterpart).
+pub fn to_param_value(value: &ParameterValue) -> Option<ParamValue> {
+    Some(match value {
+        ParameterValue::NotSet | ParameterValue::ByteArray(_) => return None,
+        ParameterValue::Boolean(b) => ParamValue::Bool(*b),
+        ParameterValue::Integer(i) => ParamValue::Integer(*i),
+        ParameterValue::Double(d) => ParamValue::Double(*d),
+        ParameterValue::String(s) => ParamValue::String(s.clone()),
+        ParameterValue::BooleanArray(v) => ParamValue::BoolArray(v.clone()),
+        ParameterValue::IntegerArray(v) => ParamValue::IntegerArray(v.clone()),
+        ParameterValue::DoubleArray(v) => ParamValue::DoubleArray(v.clone()),
+        ParameterValue::StringArray(v) => ParamValue::StringArray(v.clone()),
+    })
+}
+
+/// A registry value as a ros2-client value.
+pub fn to_ros_value(value: &ParamValue) -> ParameterValue {
+    match value {
+        ParamValue::Bool(b) => ParameterValue::Boolean(*b),
+        ParamValue::Integer(i) => ParameterValue::Integer(*i),
+        ParamValue::Double(d) => ParameterValue::Double(*d),
+        ParamValue::String(s) => ParameterValue::String(s.clone()),
+        ParamValue::BoolArray(v) => ParameterValue::BooleanArray(v.clone()),
+        ParamValue::IntegerArray(v) => ParameterValue::IntegerArray(v.clone()),
+        ParamValue::DoubleArray(v) => ParameterValue::DoubleArray(v.clone()),
+        ParamValue::StringArray(v) => ParameterValue::StringArray(v.clone()),
+    }
+}
+
+/// The value as its declared type: an integer where a double (array) is declared converts, as
+/// the registries' setters accept it; anything else stays as it is.
+fn as_declared(kind: ParamKind, value: ParamValue) -> ParamValue {
+    match (kind, &value) {
+        (ParamKind::Double, ParamValue::Integer(_)) => {
+            value.as_f64().map_or(value, ParamValue::Double)
+        }
+        (ParamKind::DoubleArray, ParamValue::IntegerArray(_)) => value
+            .as_f64_array()
+            .map_or(value, ParamValue::DoubleArray),
+        _ => value,
+    }
+}
+
+/// Both configurations of a node.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct NodeSetup {
+    /// The gearbox.
+    pub gearbox: GearboxConfig,
+    /// The node itself.
+    pub node: NodeParams,
+}
+
+impl NodeSetup {
+    /// Applies one value to whichever registry declares `name`.
+    pub fn apply(
+        &mut self,
+        name: &str,
+        value: &ParamValue,
+        origin: &ValueSource,
+    ) -> Result<(), NodeParamError> {
+        if node_param_spec(name).is_some() {
+            self.node.apply(name, value, origin)
+        } else {
+            Ok(self.gearbox.apply(name, value, origin)?)
+        }
+    }
+
+    /// Validates both configurations and the schedule.
+    pub fn validate(&self, origin: &ValueSource) -> Result<(), NodeParamError> {
+        self.gearbox.validate_from(origin)?;
+        self.node.validate(origin)?;
+        self.node.schedule(&self.gearbox)?;
+        Ok(())
+    }
+
+    /// Reads the start-up values: the defaults, then every `--params-file` (sections for the
+    /// node's fully qualified name, in file order), then the `-p` values for the node. Errors
+    /// name the parameter and the file (or the command line).
+    pub fn from_ros_args(args: &RosArgs) -> Result<Self, NodeParamError> {
+        let node_name = args.node_name(NODE_NAME)?;
+        let namespace = args.namespace(NODE_NAME, "/")?;
+        let fqn = if namespace == "/" {
+            format!("/{node_name}")
+        } else {
+            format!("{namespace}/{node_name}")
+        };
+        let mut setup = NodeSetup::default();
+        let mut last_origin = ValueSource::Configuration;
+        for path in &args.params_files {
+            let assignments =
+                read_params_file(path, &fqn).map_err(|e| NodeParamError::Config(e.into()))?;
+            for a in assignments {
+                let origin = ValueSource::File {
+                    path: path.clone(),
+                    section: a.section.clone(),
+                };
+                setup.apply(&a.name, &a.value, &origin)?;
+            }
+            last_origin = ValueSource::File {
+                path: path.clone(),
+                section: "(all sections)".into(),
+            };
+        }
+        for p in args.params_for_node(&node_name) {
+            let origin = ValueSource::CommandLine;
+            let value = to_param_value(&p.value).ok_or_else(|| NodeParamError::Invalid {
+                name: p.name.clone(),
+                origin: origin.clone(),
+                reason: format!("{:?} is not a supported parameter value", p.value),
+            })?;
+            setup.apply(&p.name, &value, &origin)?;
+            last_origin = origin;
+        }
+        setup.validate(&last_origin)?;
+        Ok(setup)
+    }
+
+    /// Every parameter the node declares (the gearbox's, then the node's) with its value;
+    /// `use_sim_time` is declared by [`crate::ros::RosNode`] itself.
+    pub fn parameter_specs(&self) -> Vec<ParameterSpec> {
+        let gearbox = PARAMETERS
+            .iter()
+            .filter(|p| p.name != USE_SIM_TIME)
+            .map(|p| ParameterSpec {
+                name: p.name.to_string(),
+                initial: to_ros_value(&as_declared(p.kind, p.get(&self.gearbox))),
+                read_only: false,
+                description: p.description.to_string(),
+            });
+        let node = NODE_PARAMETERS.iter().map(|p| ParameterSpec {
+            name: p.name.to_string(),
+            initial: to_ros_value(&as_declared(p.kind, p.get(&self.node))),
+            read_only: false,
+            description: p.description.to_string(),
+        });
+        gearbox.chain(node).collect()
+    }
+
+    /// The `--record` directory or the `record` parameter.
+    pub fn record_dir(&self, flag: Option<&PathBuf>) -> Option<PathBuf> {
+        flag.cloned()
+            .or_else(|| (!self.node.record.is_empty()).then(|| PathBuf::from(&self.node.record)))
+    }
+}
+
+/// A run-time change the node must hand to the engine or the topic layer.
+#[derive(Debug, Clone, PartialEq)]
+pub enum RuntimeChange {
+    /// New crack depth, m.
+    CrackDepth(f64),
+    /// New load torque, N m.
+    LoadTorque(f64),
+    /// New driver speed, rpm.
+    DriverSpeed(f64),
+    /// New noise density of a sensor, m/s^2/sqrt(Hz).
+    NoiseDensity(GearSide, f64),
+    /// New diagnostic thresholds.
+    Thresholds(DiagnosticThresholds),
+}
+
+/// Checks a run-time set of `name` to `value` against `setup` (the values accepted so far); on
+/// success updates `setup` and returns what changed, on error leaves `setup` as it was and
+/// returns the reason (for `SetParametersResult.reason`).
+pub fn check_runtime_change(
+    setup: &mut NodeSetup,
+    name: &str,
+    value: &ParameterValue,
+) -> Result<RuntimeChange, String> {
+    let converted = to_param_value(value)
+        .ok_or_else(|| format!("{value:?} is not a supported value for `{name}`"))?;
+    if let Some(spec) = node_param_spec(name) {
+        if spec.mutability == Mutability::StartupOnly {
+            return Err(format!(
+                "parameter `{name}` cannot be changed at run time (node settings are fixed after start-up; restart the node with a new params file)"
+            ));
+        }
+        let mut next = setup.node.clone();
+        next.apply(name, &converted, &ValueSource::Runtime)
+            .and_then(|()| next.validate(&ValueSource::Runtime))
+            .map_err(|e| e.to_string())?;
+        let change = RuntimeChange::Thresholds(next.topics.thresholds.clone());
+        setup.node = next;
+        return Ok(change);
+    }
+    let Some(spec) = param_spec(name) else {
+        return Err(format!("parameter `{name}` is not declared"));
+    };
+    if spec.mutability == Mutability::Runtime && !ENGINE_RUNTIME_PARAMETERS.contains(&name) {
+        return Err(format!(
+            "parameter `{name}` cannot be changed at run time (the running simulation changes only {}; restart the node with a new params file)",
+            ENGINE_RUNTIME_PARAMETERS.join(", ")
+        ));
+    }
+    let mut next = setup.gearbox.clone();
+    next.apply_runtime(name, &converted)
+        .map_err(|e| e.to_string())?;
+    let change = match name {
+        "crack_depth_m" => RuntimeChange::CrackDepth(next.crack.depth_m),
+        "load_torque_nm" => RuntimeChange::LoadTorque(next.operating.load_torque_nm),
+        "driver_speed_rpm" => RuntimeChange::DriverSpeed(next.operating.driver_speed_rpm),
+        "sensor.driver.noise_density_mps2_per_sqrt_hz" => RuntimeChange::NoiseDensity(
+            GearSide::Driver,
+            next.sensors.driver.accelerometer_config().noise_density_mps2_per_sqrt_hz,
+        ),
+        "sensor.driven.noise_density_mps2_per_sqrt_hz" => RuntimeChange::NoiseDensity(
+            GearSide::Driven,
+            next.sensors.driven.accelerometer_config().noise_density_mps2_per_sqrt_hz,
+        ),
+        _ => return Err(format!("parameter `{name}` cannot be changed at run time")),
+    };
+    setup.gearbox = next;
+    Ok(change)
+}

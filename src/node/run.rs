@@ -1,0 +1,604 @@
+//! The node's I/O loop: the engine simulated ahead in batch-sized chunks, each message
+//! published at its wall-clock deadline, inputs and parameter changes applied at the next
+//! chunk boundary, rejections counted and logged, the optional bag written alongside.
+
+use std::collections::VecDeque;
+use std::path::PathBuf;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::{Arc, Mutex};
+use std::time::{Duration, Instant, SystemTime, UNIX_EPOCH};
+
+use futures::{FutureExt, StreamExt};
+use ros2_client::{Message, MessageTypeName, ParameterValue, Publisher, QosProfile};
+
+use super::inputs::{InputTopic, LogRateLimit, screen_input};
+use super::pacing::{LatenessStats, Pacer};
+use super::params::{NODE_NAME, NodeParamError, NodeSetup, RuntimeChange, check_runtime_change};
+use crate::msgs::RosType;
+use crate::msgs::diagnostic_msgs::DiagnosticArray;
+use crate::msgs::gearbox_sim::{GearFaultFeatures, GearboxState, VibrationBatch};
+use crate::msgs::rosgraph_msgs::Clock;
+use crate::msgs::sensor_msgs::Imu;
+use crate::msgs::std_msgs::Float64;
+use crate::physics::GearSide;
+use crate::recording::{BagConfig, BagError, BagWriter, Topic};
+use crate::ros::node::USE_SIM_TIME;
+use crate::ros::{NodeConfig, RosArgs, RosLogger, RosNode, RosNodeError, ShutdownError, ShutdownSignal, qos};
+use crate::sim::{Block, Gearbox, SimError};
+use crate::topics::{
+    SimulatorStatus, TopicBuilder, TopicError, TopicMessage, TopicPayload, sample_time_ns, side_index,
+};
+
+/// Errors that stop the node.
+#[derive(Debug, thiserror::Error)]
+pub enum NodeRunError {
+    /// A parameter value is wrong at start-up (names the key and the file).
+    #[error(transparent)]
+    Params(#[from] NodeParamError),
+    /// The topic settings do not fit the sensors.
+    #[error(transparent)]
+    Topics(#[from] TopicError),
+    /// The engine rejected the configuration or failed.
+    #[error("simulation: {0}")]
+    Sim(#[from] SimError),
+    /// The ROS node or an endpoint could not be created.
+    #[error(transparent)]
+    Ros(#[from] RosNodeError),
+    /// The signal handlers could not be installed.
+    #[error(transparent)]
+    Shutdown(#[from] ShutdownError),
+    /// The bag could not be written.
+    #[error("recording: {0}")]
+    Bag(#[from] BagError),
+}
+
+impl NodeRunError {
+    /// Whether the user's configuration is at fault (exit code 2).
+    pub fn is_usage(&self) -> bool {
+        matches!(
+            self,
+            NodeRunError::Params(_) | NodeRunError::Topics(_) | NodeRunError::Ros(RosNodeError::Args(_))
+        ) || matches!(self, NodeRunError::Sim(SimError::Physics(_) | SimError::Sensor { .. }))
+    }
+}
+
+/// Options that are not parameters.
+#[derive(Debug, Clone, Default)]
+pub struct RunOptions {
+    /// `--record DIR` (overrides the `record` parameter).
+    pub record: Option<PathBuf>,
+    /// Stop after this much simulated time, s (default: run until SIGINT/SIGTERM).
+    pub duration_s: Option<f64>,
+}
+
+/// What a run did, printed when the node stops.
+#[derive(Debug, Clone)]
+pub struct RunSummary {
+    /// Simulated time, s.
+    pub simulated_s: f64,
+    /// Wall-clock time from the start instant, s.
+    pub wall_s: f64,
+    /// Messages published.
+    pub published: u64,
+    /// Publication lateness against the deadlines.
+    pub lateness: LatenessStats,
+    /// The final status.
+    pub status: SimulatorStatus,
+    /// Wall time spent simulating and building messages, s.
+    pub compute_s: f64,
+}
+
+impl std::fmt::Display for RunSummary {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let us = |d: Option<Duration>| d.map_or(f64::NAN, |d| d.as_secs_f64() * 1e6);
+        write!(
+            f,
+            "simulated {:.3} s in {:.3} s wall (factor {:.3}); {} messages published, {} late, {} dropped; \
+             lateness median {:.0} us, p99 {:.0} us, max {:.0} us; simulation compute {:.1} % of wall time; {} inputs rejected",
+            self.simulated_s,
+            self.wall_s,
+            if self.wall_s > 0.0 { self.simulated_s / self.wall_s } else { f64::NAN },
+            self.published,
+            self.status.late_messages,
+            self.status.dropped_messages,
+            us(self.lateness.quantile(0.5)),
+            us(self.lateness.quantile(0.99)),
+            self.lateness.max().as_secs_f64() * 1e6,
+            100.0 * self.compute_s / self.wall_s.max(1e-9),
+            self.status.rejected_inputs,
+        )
+    }
+}
+
+fn type_name<T: RosType>() -> MessageTypeName {
+    let mut parts = T::TYPE_NAME.split('/');
+    let package = parts.next().unwrap_or_default();
+    let name = parts.nth(1).unwrap_or_default();
+    MessageTypeName::new(package, name)
+}
+
+/// The publishers of every output topic.
+struct Publishers {
+    imu: [Option<Publisher<Imu>>; 2],
+    vibration: [Option<Publisher<VibrationBatch>>; 2],
+    features: Publisher<GearFaultFeatures>,
+    ground_truth: Publisher<GearboxState>,
+    diagnostics: Publisher<DiagnosticArray>,
+    clock: Option<Publisher<Clock>>,
+}
+
+/// The bag's topics, by message type.
+struct Recorder {
+    bag: BagWriter,
+    imu: [Option<Topic<Imu>>; 2],
+    vibration: [Option<Topic<VibrationBatch>>; 2],
+    features: Topic<GearFaultFeatures>,
+    ground_truth: Topic<GearboxState>,
+    diagnostics: Topic<DiagnosticArray>,
+    clock: Option<Topic<Clock>>,
+}
+
+fn recording_qos(profile: &QosProfile) -> crate::recording::QosProfile {
+    match profile.reliability {
+        ros2_client::qos::Reliability::BestEffort => {
+            if *profile == qos::CLOCK {
+                crate::recording::QosProfile::clock()
+            } else {
+                crate::recording::QosProfile::sensor_data()
+            }
+        }
+        _ => crate::recording::QosProfile::reliable(10),
+    }
+}
+
+impl Recorder {
+    fn write(&mut self, message: &TopicMessage, time_ns: u64) -> Result<(), BagError> {
+        let side = |s: GearSide| side_index(s);
+        match &message.payload {
+            TopicPayload::Imu(s, m) => match self.imu[side(*s)] {
+                Some(t) => self.bag.write(t, m, time_ns),
+                None => Ok(()),
+            },
+            TopicPayload::Vibration(s, m) => match self.vibration[side(*s)] {
+                Some(t) => self.bag.write(t, m, time_ns),
+                None => Ok(()),
+            },
+            TopicPayload::Features(m) => self.bag.write(self.features, m, time_ns),
+            TopicPayload::GroundTruth(m) => self.bag.write(self.ground_truth, m, time_ns),
+            TopicPayload::Diagnostics(m) => self.bag.write(self.diagnostics, m, time_ns),
+            TopicPayload::Clock(m) => match self.clock {
+                Some(t) => self.bag.write(t, m, time_ns),
+                None => Ok(()),
+            },
+        }
+    }
+}
+
+async fn send<M: Message>(publisher: &Publisher<M>, message: M, wait: bool) -> bool {
+    if wait {
+        publisher.async_publish(message).await.is_ok()
+    } else {
+        publisher.publish(message).is_ok()
+    }
+}
+
+impl Publishers {
+    /// Publishes one message; `wait` awaits reliable back-pressure. `false` when it failed.
+    async fn publish(&self, message: TopicMessage, wait: bool) -> bool {
+        match message.payload {
+            TopicPayload::Imu(s, m) => match &self.imu[side_index(s)] {
+                Some(p) => send(p, m, wait).await,
+                None => true,
+            },
+            TopicPayload::Vibration(s, m) => match &self.vibration[side_index(s)] {
+                Some(p) => send(p, m, wait).await,
+                None => true,
+            },
+            TopicPayload::Features(m) => send(&self.features, m, wait).await,
+            TopicPayload::GroundTruth(m) => send(&self.ground_truth, m, wait).await,
+            TopicPayload::Diagnostics(m) => send(&self.diagnostics, m, wait).await,
+            TopicPayload::Clock(m) => match &self.clock {
+                Some(p) => send(p, m, wait).await,
+                None => true,
+            },
+        }
+    }
+}
+
+/// Rejections reported by the parameter validator (which runs inside ros2-client).
+struct Rejection {
+    name: String,
+    value: String,
+    reason: String,
+}
+
+/// Counts and logs rejected inputs, rate-limited.
+struct RejectionBook {
+    status_count: u64,
+    last: String,
+    limit: LogRateLimit,
+}
+
+impl RejectionBook {
+    fn reject(&mut self, logger: &RosLogger, now_s: f64, what: &str) {
+        self.status_count += 1;
+        self.last = what.to_string();
+        if let Some(suppressed) = self.limit.admit(now_s) {
+            if suppressed > 0 {
+                logger.warn(&format!(
+                    "rejected: {what} ({suppressed} more rejections not logged)"
+                ));
+            } else {
+                logger.warn(&format!("rejected: {what}"));
+            }
+        }
+    }
+}
+
+fn ros_args_without_params(args: &RosArgs) -> RosArgs {
+    // The start-up values were resolved (and typed per declaration) by NodeSetup; RosNode
+    // would re-apply `-p` with a strict type check that refuses an integer for a double.
+    RosArgs {
+        params: Vec::new(),
+        ..args.clone()
+    }
+}
+
+/// Runs the node until SIGINT/SIGTERM (or `options.duration_s` of simulated time).
+pub fn run(args: &RosArgs, options: &RunOptions) -> Result<RunSummary, NodeRunError> {
+    let setup = NodeSetup::from_ros_args(args)?;
+    let shutdown = ShutdownSignal::install()?;
+
+    // Shared with the validator, which runs inside ros2-client's parameter services.
+    let accepted = Arc::new(Mutex::new(setup.clone()));
+    let started = Arc::new(AtomicBool::new(false));
+    let (rejections_tx, rejections_rx) = smol::channel::bounded::<Rejection>(1024);
+    let validator = {
+        let accepted = Arc::clone(&accepted);
+        let started = Arc::clone(&started);
+        move |name: &str, value: &ParameterValue| {
+            if !started.load(Ordering::SeqCst) {
+                // Start-up values were validated by NodeSetup::from_ros_args.
+                return Ok(());
+            }
+            let mut setup = accepted.lock().unwrap_or_else(|e| e.into_inner());
+            check_runtime_change(&mut setup, name, value)
+                .map(|_| ())
+                .map_err(|reason| {
+                    // Full: the flood is counted by the loop's own rejections anyway.
+                    let _ = rejections_tx.try_send(Rejection {
+                        name: name.to_string(),
+                        value: format!("{value:?}"),
+                        reason: reason.clone(),
+                    });
+                    reason
+                })
+        }
+    };
+    let node_config = NodeConfig {
+        node_name: NODE_NAME.to_string(),
+        parameter_overrides: vec![(
+            USE_SIM_TIME.to_string(),
+            ParameterValue::Boolean(setup.gearbox.node.use_sim_time),
+        )],
+        ..NodeConfig::default()
+    };
+    let mut node = RosNode::new(
+        &node_config,
+        &ros_args_without_params(args),
+        setup.parameter_specs(),
+        Box::new(validator),
+    )?;
+    started.store(true, Ordering::SeqCst);
+    let logger = node.logger().clone();
+
+    let realtime_factor = setup.node.realtime_factor;
+    let pacer = Pacer::new(realtime_factor).expect("validated realtime_factor");
+    let sim_time = realtime_factor != 1.0 || setup.gearbox.node.use_sim_time;
+    let mut engine = Gearbox::new(&setup.gearbox, setup.node.schedule(&setup.gearbox)?)?;
+    let mut settings = setup.node.topics.clone();
+    settings.node_name = node.name().to_string();
+    settings.publish_clock = sim_time;
+
+    // Unpaced runs go as fast as the subscribers take the data: reliable QoS on every topic.
+    let data_qos = if pacer.is_unpaced() {
+        qos::RELIABLE_DEFAULT
+    } else {
+        qos::SENSOR_DATA
+    };
+    let mut publishers = Publishers {
+        imu: [None, None],
+        vibration: [None, None],
+        features: node.publisher("fault_features", type_name::<GearFaultFeatures>(), &qos::RELIABLE_DEFAULT)?,
+        ground_truth: node.publisher("ground_truth", type_name::<GearboxState>(), &qos::RELIABLE_DEFAULT)?,
+        diagnostics: node.publisher("/diagnostics", type_name::<DiagnosticArray>(), &qos::DIAGNOSTICS)?,
+        clock: if sim_time { Some(node.clock_publisher::<Clock>()?) } else { None },
+    };
+    let mut recorder = match setup.record_dir(options.record.as_ref()) {
+        Some(dir) => {
+            let mut bag = BagWriter::create(&dir, BagConfig::default())?;
+            let features_name = node.resolve_topic("fault_features")?;
+            let gt_name = node.resolve_topic("ground_truth")?;
+            let features = bag.add_topic(&features_name, &recording_qos(&qos::RELIABLE_DEFAULT))?;
+            let ground_truth = bag.add_topic(&gt_name, &recording_qos(&qos::RELIABLE_DEFAULT))?;
+            let diagnostics = bag.add_topic("/diagnostics", &recording_qos(&qos::DIAGNOSTICS))?;
+            let clock = if sim_time {
+                Some(bag.add_topic("/clock", &recording_qos(&qos::CLOCK))?)
+            } else {
+                None
+            };
+            logger.info(&format!("recording every topic into {}", dir.display()));
+            Some(Recorder {
+                bag,
+                imu: [None, None],
+                vibration: [None, None],
+                features,
+                ground_truth,
+                diagnostics,
+                clock,
+            })
+        }
+        None => None,
+    };
+    for side in [GearSide::Driver, GearSide::Driven] {
+        if engine.sensor(side).is_none() {
+            continue;
+        }
+        let (imu_topic, vibration_topic) = match side {
+            GearSide::Driver => (crate::topics::IMU_TOPIC, crate::topics::VIBRATION_TOPIC),
+            GearSide::Driven => (
+                crate::topics::DRIVEN_IMU_TOPIC,
+                crate::topics::DRIVEN_VIBRATION_TOPIC,
+            ),
+        };
+        let i = side_index(side);
+        publishers.imu[i] = Some(node.publisher(imu_topic, type_name::<Imu>(), &data_qos)?);
+        publishers.vibration[i] =
+            Some(node.publisher(vibration_topic, type_name::<VibrationBatch>(), &data_qos)?);
+        if let Some(rec) = &mut recorder {
+            let qos = recording_qos(&data_qos);
+            rec.imu[i] = Some(rec.bag.add_topic(&node.resolve_topic(imu_topic)?, &qos)?);
+            rec.vibration[i] = Some(rec.bag.add_topic(&node.resolve_topic(vibration_topic)?, &qos)?);
+        }
+    }
+    let crack_input = node.subscription::<Float64>(
+        InputTopic::CrackDepth.topic(),
+        type_name::<Float64>(),
+        &qos::RELIABLE_DEFAULT,
+    )?;
+    let torque_input = node.subscription::<Float64>(
+        InputTopic::LoadTorque.topic(),
+        type_name::<Float64>(),
+        &qos::RELIABLE_DEFAULT,
+    )?;
+    let changes = node.parameter_changes();
+    let spinner = node.spinner()?;
+
+    let epoch_ns = if sim_time {
+        0
+    } else {
+        SystemTime::now()
+            .duration_since(UNIX_EPOCH)
+            .map_or(0, |d| d.as_nanos() as i64)
+    };
+    let mut builder = TopicBuilder::new(&setup.gearbox, &settings, &engine, epoch_ns)?;
+    let model_rate_hz = engine.model_rate_hz();
+    let chunk_samples = ((settings.vibration_batch_s * model_rate_hz).round() as usize).max(1);
+    let chunk_ns = sample_time_ns(chunk_samples as u64, model_rate_hz);
+    let duration_ns = options.duration_s.map(|d| (d * 1e9).round() as i64);
+
+    logger.info(&format!(
+        "{} started in domain {}: {} Hz IMU, {} s batches, realtime factor {}{}",
+        node.fully_qualified_name(),
+        node.domain_id(),
+        settings.imu_rate_hz,
+        settings.vibration_batch_s,
+        realtime_factor,
+        if sim_time { ", sim time on /clock" } else { "" }
+    ));
+
+    let executor = smol::LocalExecutor::new();
+    let spin_logger = logger.clone();
+    executor
+        .spawn(async move {
+            if let Err(e) = spinner.spin().await {
+                spin_logger.error(&format!("spinner stopped: {e:?}"));
+            }
+        })
+        .detach();
+
+    let mut book = RejectionBook {
+        status_count: 0,
+        last: String::new(),
+        limit: LogRateLimit::new(10, 1.0),
+    };
+    let mut status = SimulatorStatus {
+        realtime_factor_target: realtime_factor,
+        ..SimulatorStatus::default()
+    };
+    let mut lateness = LatenessStats::default();
+    let mut published: u64 = 0;
+    let mut compute = Duration::ZERO;
+    let mut simulated_ns: i64 = 0;
+    let start = Instant::now();
+    let mut window = (start, 0i64);
+
+    let result: Result<(), NodeRunError> = smol::block_on(executor.run(async {
+        let mut pending: VecDeque<TopicMessage> = VecDeque::new();
+        let mut scratch: Vec<TopicMessage> = Vec::new();
+        let mut block = Block::default();
+        let mut crack_stream = Box::pin(crack_input.async_stream());
+        let mut torque_stream = Box::pin(torque_input.async_stream());
+        let mut stop = Box::pin(shutdown.wait().fuse());
+        // Newest screened value of each input topic, applied at the next chunk.
+        let mut requested: [Option<f64>; 2] = [None, None];
+        loop {
+            if shutdown.is_requested() {
+                break;
+            }
+            let finished = duration_ns.is_some_and(|d| simulated_ns >= d);
+            if finished && pending.is_empty() {
+                break;
+            }
+            let now_s = start.elapsed().as_secs_f64();
+            // Inputs from topics go through the parameters, so `ros2 param get` shows them and
+            // one validator judges every source.
+            for (slot, topic) in [InputTopic::CrackDepth, InputTopic::LoadTorque].iter().enumerate() {
+                if let Some(value) = requested[slot].take()
+                    && let Err(reason) = node
+                        .inner()
+                        .set_parameter(topic.parameter(), ParameterValue::Double(value))
+                {
+                    // The validator already queued it for logging and counting.
+                    let _ = reason;
+                }
+            }
+            while let Ok(r) = rejections_rx.try_recv() {
+                book.reject(
+                    &logger,
+                    now_s,
+                    &format!("parameter {} = {}: {}", r.name, r.value, r.reason),
+                );
+            }
+            while let Ok(change) = changes.try_recv() {
+                let mut probe = accepted.lock().unwrap_or_else(|e| e.into_inner()).clone();
+                // The validator accepted and recorded it; derive the change from the value.
+                let parsed = check_runtime_change(&mut probe, &change.name, &change.value);
+                let applied = match parsed {
+                    Ok(RuntimeChange::CrackDepth(d)) => engine.set_crack_depth_m(d),
+                    Ok(RuntimeChange::LoadTorque(t)) => engine.set_load_torque_nm(t),
+                    Ok(RuntimeChange::DriverSpeed(n)) => engine.set_driver_speed_rpm(n),
+                    Ok(RuntimeChange::NoiseDensity(side, d)) => engine.set_noise_density(side, d),
+                    Ok(RuntimeChange::Thresholds(t)) => {
+                        builder.set_thresholds(t);
+                        Ok(())
+                    }
+                    Err(_) => Ok(()),
+                };
+                match applied {
+                    Ok(()) => logger.info(&format!(
+                        "parameter {} set to {:?}",
+                        change.name, change.value
+                    )),
+                    Err(e) => book.reject(
+                        &logger,
+                        now_s,
+                        &format!("parameter {}: the engine refused it: {e}", change.name),
+                    ),
+                }
+            }
+            status.rejected_inputs = book.status_count;
+            status.last_rejection = book.last.clone();
+
+            // Simulate ahead: one chunk past the wall clock (paced), or one chunk whenever the
+            // queue is empty (unpaced).
+            let horizon = pacer.simulated_now_ns(start.elapsed()).saturating_add(chunk_ns);
+            while !duration_ns.is_some_and(|d| simulated_ns >= d)
+                && (if pacer.is_unpaced() { pending.is_empty() } else { simulated_ns <= horizon })
+            {
+                let began = Instant::now();
+                block.clear();
+                engine.advance(chunk_samples, &mut block)?;
+                builder.push(&block, &engine, &status, &mut scratch);
+                pending.extend(scratch.drain(..));
+                simulated_ns += chunk_ns;
+                compute += began.elapsed();
+            }
+
+            // Publish everything that is due.
+            while let Some(front) = pending.front() {
+                let deadline = pacer.deadline(front.due_ns);
+                let now = start.elapsed();
+                if now < deadline {
+                    break;
+                }
+                let message = pending.pop_front().expect("front exists");
+                let late = pacer.lateness(message.due_ns, now);
+                if !pacer.is_unpaced() {
+                    lateness.record(late);
+                    status.max_lateness_s = status.max_lateness_s.max(late.as_secs_f64());
+                    if late.as_nanos() > chunk_ns as u128 {
+                        status.late_messages += 1;
+                    }
+                }
+                if let Some(rec) = &mut recorder {
+                    let time_ns = (epoch_ns + message.due_ns).max(0) as u64;
+                    rec.write(&message, time_ns)?;
+                }
+                let due_ns = message.due_ns;
+                if publishers.publish(message, pacer.is_unpaced()).await {
+                    published += 1;
+                } else {
+                    status.dropped_messages += 1;
+                }
+                // Achieved factor over windows of about one wall second.
+                let wall = window.0.elapsed();
+                if wall >= Duration::from_secs(1) {
+                    status.realtime_factor_achieved =
+                        (due_ns - window.1) as f64 * 1e-9 / wall.as_secs_f64();
+                    window = (Instant::now(), due_ns);
+                }
+            }
+
+            if pacer.is_unpaced() {
+                // Let the spinner and the subscriptions run between chunks.
+                for slot in 0..2 {
+                    let stream = if slot == 0 { &mut crack_stream } else { &mut torque_stream };
+                    while let Some(Some(item)) = stream.next().now_or_never() {
+                        if let Ok((msg, _)) = item {
+                            let topic = if slot == 0 { InputTopic::CrackDepth } else { InputTopic::LoadTorque };
+                            match screen_input(topic, msg.data) {
+                                Ok(v) => requested[slot] = Some(v),
+                                Err(why) => book.reject(&logger, now_s, &why),
+                            }
+                        }
+                    }
+                }
+                smol::future::yield_now().await;
+                continue;
+            }
+            let wake = pending
+                .front()
+                .map(|m| start + pacer.deadline(m.due_ns))
+                .unwrap_or_else(|| Instant::now() + Duration::from_millis(1));
+            futures::select! {
+                _ = stop => break,
+                _ = FutureExt::fuse(smol::Timer::at(wake)) => {},
+                item = crack_stream.next() => if let Some(Ok((msg, _))) = item {
+                    match screen_input(InputTopic::CrackDepth, msg.data) {
+                        Ok(v) => requested[0] = Some(v),
+                        Err(why) => book.reject(&logger, start.elapsed().as_secs_f64(), &why),
+                    }
+                },
+                item = torque_stream.next() => if let Some(Ok((msg, _))) = item {
+                    match screen_input(InputTopic::LoadTorque, msg.data) {
+                        Ok(v) => requested[1] = Some(v),
+                        Err(why) => book.reject(&logger, start.elapsed().as_secs_f64(), &why),
+                    }
+                },
+            }
+        }
+        Ok(())
+    }));
+    let wall_s = start.elapsed().as_secs_f64();
+    let summary = RunSummary {
+        simulated_s: simulated_ns as f64 * 1e-9,
+        wall_s,
+        published,
+        lateness,
+        status,
+        compute_s: compute.as_secs_f64(),
+    };
+    if let Some(rec) = recorder {
+        let bag = rec.bag.finish()?;
+        logger.info(&format!("bag finished: {bag:?}"));
+    }
+    match shutdown.received_signal() {
+        Some(signal) => logger.info(&format!("stopping on signal {signal}: {summary}")),
+        None => logger.info(&format!("stopping: {summary}")),
+    }
+    result?;
+    drop(executor);
+    drop(node);
+    Ok(summary)
+}
