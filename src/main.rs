@@ -41,7 +41,9 @@ fn main() -> ExitCode {
         Some(Command::Simulate(args)) => {
             gearbox_sim::cli::simulate::run(args, &mut out).map_err(Into::into)
         }
-        Some(Command::Bench(args)) => gearbox_sim::cli::bench::run(args, &mut out).map_err(Into::into),
+        Some(Command::Bench(args)) => {
+            gearbox_sim::cli::bench::run(args, &mut out).map_err(Into::into)
+        }
     };
     let result = result.and_then(|()| out.flush().map_err(Into::into));
     match result {

@@ -43,9 +43,9 @@ pub fn screen_input(topic: InputTopic, value: f64) -> Result<f64, String> {
         InputTopic::CrackDepth if value >= 1.0 => {
             Err(format!("{name}: {value} m is beyond any tooth"))
         }
-        InputTopic::LoadTorque if !(0.0..=10_000.0).contains(&value) => Err(format!(
-            "{name}: {value} N m is outside 0..10000 N m"
-        )),
+        InputTopic::LoadTorque if !(0.0..=10_000.0).contains(&value) => {
+            Err(format!("{name}: {value} N m is outside 0..10000 N m"))
+        }
         _ => Ok(value),
     }
 }

@@ -156,10 +156,7 @@ mod tests {
         assert!(pacer.is_unpaced());
         assert_eq!(pacer.deadline(5_000_000_000), Duration::ZERO);
         assert_eq!(pacer.simulated_now_ns(Duration::ZERO), i64::MAX);
-        assert_eq!(
-            pacer.lateness(1, Duration::from_secs(3)),
-            Duration::ZERO
-        );
+        assert_eq!(pacer.lateness(1, Duration::from_secs(3)), Duration::ZERO);
         assert!(Pacer::new(-1.0).is_none());
         assert!(Pacer::new(f64::NAN).is_none());
     }
@@ -172,7 +169,10 @@ mod tests {
             pacer.lateness(due, Duration::from_micros(10_250)),
             Duration::from_micros(250)
         );
-        assert_eq!(pacer.lateness(due, Duration::from_millis(9)), Duration::ZERO);
+        assert_eq!(
+            pacer.lateness(due, Duration::from_millis(9)),
+            Duration::ZERO
+        );
     }
 
     #[test]

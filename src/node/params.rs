@@ -16,9 +16,9 @@ use crate::config::{
     param_spec, read_params_file,
 };
 use crate::physics::{GearSide, InputSchedule, Profile};
+use crate::ros::RosArgsError;
 use crate::ros::args::RosArgs;
 use crate::ros::node::{ParameterSpec, USE_SIM_TIME};
-use crate::ros::RosArgsError;
 use crate::topics::{DiagnosticThresholds, TopicSettings};
 
 /// Default node name (before `__node` remapping).
@@ -364,9 +364,11 @@ impl NodeParams {
             ));
         }
         self.topics.validate().map_err(|e| match e {
-            crate::topics::TopicError::Invalid { field, reason, value } => {
-                invalid(field, format!("{value}: {reason}"))
-            }
+            crate::topics::TopicError::Invalid {
+                field,
+                reason,
+                value,
+            } => invalid(field, format!("{value}: {reason}")),
             other => invalid("imu_rate_hz", other.to_string()),
         })?;
         let g = &self.crack_growth;
@@ -421,6 +423,15 @@ impl NodeParams {
     /// The input schedule of a run: the configured operating point, the crack growth and the
     /// torque steps. The growth's final depth is checked against the severed-tooth limit.
     pub fn schedule(&self, config: &GearboxConfig) -> Result<InputSchedule, NodeParamError> {
+        self.schedule_from(config, &ValueSource::Configuration)
+    }
+
+    /// [`Self::schedule`], naming `origin` in errors.
+    pub fn schedule_from(
+        &self,
+        config: &GearboxConfig,
+        origin: &ValueSource,
+    ) -> Result<InputSchedule, NodeParamError> {
         let mut schedule = config.constant_inputs();
         let g = &self.crack_growth;
         if g.duration_s > 0.0 {
@@ -428,8 +439,11 @@ impl NodeParams {
             end.crack.depth_m = g.to_m;
             end.validate().map_err(|e| NodeParamError::Invalid {
                 name: "crack_growth.to_m".into(),
-                origin: ValueSource::Configuration,
-                reason: e.to_string(),
+                origin: origin.clone(),
+                reason: match e {
+                    ConfigError::Invalid { reason, .. } => reason,
+                    other => other.to_string(),
+                },
             })?;
             schedule.crack_depth_m =
                 Profile::ramp(g.start_s, g.duration_s, config.crack.depth_m, g.to_m);
@@ -448,7 +462,7 @@ impl NodeParams {
                 Profile::from_knots("torque_steps.at_s", knots).map_err(|e| {
                     NodeParamError::Invalid {
                         name: "torque_steps.at_s".into(),
-                        origin: ValueSource::Configuration,
+                        origin: origin.clone(),
                         reason: e.to_string(),
                     }
                 })?;
@@ -493,9 +507,9 @@ fn as_declared(kind: ParamKind, value: ParamValue) -> ParamValue {
         (ParamKind::Double, ParamValue::Integer(_)) => {
             value.as_f64().map_or(value, ParamValue::Double)
         }
-        (ParamKind::DoubleArray, ParamValue::IntegerArray(_)) => value
-            .as_f64_array()
-            .map_or(value, ParamValue::DoubleArray),
+        (ParamKind::DoubleArray, ParamValue::IntegerArray(_)) => {
+            value.as_f64_array().map_or(value, ParamValue::DoubleArray)
+        }
         _ => value,
     }
 }
@@ -528,7 +542,7 @@ impl NodeSetup {
     pub fn validate(&self, origin: &ValueSource) -> Result<(), NodeParamError> {
         self.gearbox.validate_from(origin)?;
         self.node.validate(origin)?;
-        self.node.schedule(&self.gearbox)?;
+        self.node.schedule_from(&self.gearbox, origin)?;
         Ok(())
     }
 
@@ -659,11 +673,17 @@ pub fn check_runtime_change(
         "driver_speed_rpm" => RuntimeChange::DriverSpeed(next.operating.driver_speed_rpm),
         "sensor.driver.noise_density_mps2_per_sqrt_hz" => RuntimeChange::NoiseDensity(
             GearSide::Driver,
-            next.sensors.driver.accelerometer_config().noise_density_mps2_per_sqrt_hz,
+            next.sensors
+                .driver
+                .accelerometer_config()
+                .noise_density_mps2_per_sqrt_hz,
         ),
         "sensor.driven.noise_density_mps2_per_sqrt_hz" => RuntimeChange::NoiseDensity(
             GearSide::Driven,
-            next.sensors.driven.accelerometer_config().noise_density_mps2_per_sqrt_hz,
+            next.sensors
+                .driven
+                .accelerometer_config()
+                .noise_density_mps2_per_sqrt_hz,
         ),
         _ => return Err(format!("parameter `{name}` cannot be changed at run time")),
     };

@@ -23,10 +23,13 @@ use crate::msgs::std_msgs::Float64;
 use crate::physics::GearSide;
 use crate::recording::{BagConfig, BagError, BagWriter, Topic};
 use crate::ros::node::USE_SIM_TIME;
-use crate::ros::{NodeConfig, RosArgs, RosLogger, RosNode, RosNodeError, ShutdownError, ShutdownSignal, qos};
+use crate::ros::{
+    NodeConfig, RosArgs, RosLogger, RosNode, RosNodeError, ShutdownError, ShutdownSignal, qos,
+};
 use crate::sim::{Block, Gearbox, SimError};
 use crate::topics::{
-    SimulatorStatus, TopicBuilder, TopicError, TopicMessage, TopicPayload, sample_time_ns, side_index,
+    SimulatorStatus, TopicBuilder, TopicError, TopicMessage, TopicPayload, sample_time_ns,
+    side_index,
 };
 
 /// Errors that stop the node.
@@ -50,6 +53,9 @@ pub enum NodeRunError {
     /// The bag could not be written.
     #[error("recording: {0}")]
     Bag(#[from] BagError),
+    /// The simulation thread could not start or failed.
+    #[error("simulation thread: {0}")]
+    Thread(String),
 }
 
 impl NodeRunError {
@@ -57,8 +63,13 @@ impl NodeRunError {
     pub fn is_usage(&self) -> bool {
         matches!(
             self,
-            NodeRunError::Params(_) | NodeRunError::Topics(_) | NodeRunError::Ros(RosNodeError::Args(_))
-        ) || matches!(self, NodeRunError::Sim(SimError::Physics(_) | SimError::Sensor { .. }))
+            NodeRunError::Params(_)
+                | NodeRunError::Topics(_)
+                | NodeRunError::Ros(RosNodeError::Args(_))
+        ) || matches!(
+            self,
+            NodeRunError::Sim(SimError::Physics(_) | SimError::Sensor { .. })
+        )
     }
 }
 
@@ -86,6 +97,8 @@ pub struct RunSummary {
     pub status: SimulatorStatus,
     /// Wall time spent simulating and building messages, s.
     pub compute_s: f64,
+    /// Longest time one chunk took to simulate, s.
+    pub max_chunk_compute_s: f64,
 }
 
 impl std::fmt::Display for RunSummary {
@@ -94,10 +107,14 @@ impl std::fmt::Display for RunSummary {
         write!(
             f,
             "simulated {:.3} s in {:.3} s wall (factor {:.3}); {} messages published, {} late, {} dropped; \
-             lateness median {:.0} us, p99 {:.0} us, max {:.0} us; simulation compute {:.1} % of wall time; {} inputs rejected",
+             lateness median {:.0} us, p99 {:.0} us, max {:.0} us; simulation compute {:.1} % of wall time, longest chunk {:.2} ms; {} inputs rejected",
             self.simulated_s,
             self.wall_s,
-            if self.wall_s > 0.0 { self.simulated_s / self.wall_s } else { f64::NAN },
+            if self.wall_s > 0.0 {
+                self.simulated_s / self.wall_s
+            } else {
+                f64::NAN
+            },
             self.published,
             self.status.late_messages,
             self.status.dropped_messages,
@@ -105,6 +122,7 @@ impl std::fmt::Display for RunSummary {
             us(self.lateness.quantile(0.99)),
             self.lateness.max().as_secs_f64() * 1e6,
             100.0 * self.compute_s / self.wall_s.max(1e-9),
+            self.max_chunk_compute_s * 1e3,
             self.status.rejected_inputs,
         )
     }
@@ -264,14 +282,13 @@ pub fn run(args: &RosArgs, options: &RunOptions) -> Result<RunSummary, NodeRunEr
             let mut setup = accepted.lock().unwrap_or_else(|e| e.into_inner());
             check_runtime_change(&mut setup, name, value)
                 .map(|_| ())
-                .map_err(|reason| {
+                .inspect_err(|reason| {
                     // Full: the flood is counted by the loop's own rejections anyway.
                     let _ = rejections_tx.try_send(Rejection {
                         name: name.to_string(),
                         value: format!("{value:?}"),
                         reason: reason.clone(),
                     });
-                    reason
                 })
         }
     };
@@ -295,7 +312,7 @@ pub fn run(args: &RosArgs, options: &RunOptions) -> Result<RunSummary, NodeRunEr
     let realtime_factor = setup.node.realtime_factor;
     let pacer = Pacer::new(realtime_factor).expect("validated realtime_factor");
     let sim_time = realtime_factor != 1.0 || setup.gearbox.node.use_sim_time;
-    let mut engine = Gearbox::new(&setup.gearbox, setup.node.schedule(&setup.gearbox)?)?;
+    let engine = Gearbox::new(&setup.gearbox, setup.node.schedule(&setup.gearbox)?)?;
     let mut settings = setup.node.topics.clone();
     settings.node_name = node.name().to_string();
     settings.publish_clock = sim_time;
@@ -309,10 +326,26 @@ pub fn run(args: &RosArgs, options: &RunOptions) -> Result<RunSummary, NodeRunEr
     let mut publishers = Publishers {
         imu: [None, None],
         vibration: [None, None],
-        features: node.publisher("fault_features", type_name::<GearFaultFeatures>(), &qos::RELIABLE_DEFAULT)?,
-        ground_truth: node.publisher("ground_truth", type_name::<GearboxState>(), &qos::RELIABLE_DEFAULT)?,
-        diagnostics: node.publisher("/diagnostics", type_name::<DiagnosticArray>(), &qos::DIAGNOSTICS)?,
-        clock: if sim_time { Some(node.clock_publisher::<Clock>()?) } else { None },
+        features: node.publisher(
+            "fault_features",
+            type_name::<GearFaultFeatures>(),
+            &qos::RELIABLE_DEFAULT,
+        )?,
+        ground_truth: node.publisher(
+            "ground_truth",
+            type_name::<GearboxState>(),
+            &qos::RELIABLE_DEFAULT,
+        )?,
+        diagnostics: node.publisher(
+            "/diagnostics",
+            type_name::<DiagnosticArray>(),
+            &qos::DIAGNOSTICS,
+        )?,
+        clock: if sim_time {
+            Some(node.clock_publisher::<Clock>()?)
+        } else {
+            None
+        },
     };
     let mut recorder = match setup.record_dir(options.record.as_ref()) {
         Some(dir) => {
@@ -358,7 +391,10 @@ pub fn run(args: &RosArgs, options: &RunOptions) -> Result<RunSummary, NodeRunEr
         if let Some(rec) = &mut recorder {
             let qos = recording_qos(&data_qos);
             rec.imu[i] = Some(rec.bag.add_topic(&node.resolve_topic(imu_topic)?, &qos)?);
-            rec.vibration[i] = Some(rec.bag.add_topic(&node.resolve_topic(vibration_topic)?, &qos)?);
+            rec.vibration[i] = Some(
+                rec.bag
+                    .add_topic(&node.resolve_topic(vibration_topic)?, &qos)?,
+            );
         }
     }
     let crack_input = node.subscription::<Float64>(
@@ -374,14 +410,16 @@ pub fn run(args: &RosArgs, options: &RunOptions) -> Result<RunSummary, NodeRunEr
     let changes = node.parameter_changes();
     let spinner = node.spinner()?;
 
+    // Simulated t = 0 is a little in the future, so the first chunks exist by then.
+    let start = Instant::now() + START_LEAD;
     let epoch_ns = if sim_time {
         0
     } else {
-        SystemTime::now()
+        (SystemTime::now() + START_LEAD)
             .duration_since(UNIX_EPOCH)
             .map_or(0, |d| d.as_nanos() as i64)
     };
-    let mut builder = TopicBuilder::new(&setup.gearbox, &settings, &engine, epoch_ns)?;
+    let builder = TopicBuilder::new(&setup.gearbox, &settings, &engine, epoch_ns)?;
     let model_rate_hz = engine.model_rate_hz();
     let chunk_samples = ((settings.vibration_batch_s * model_rate_hz).round() as usize).max(1);
     let chunk_ns = sample_time_ns(chunk_samples as u64, model_rate_hz);
@@ -407,50 +445,66 @@ pub fn run(args: &RosArgs, options: &RunOptions) -> Result<RunSummary, NodeRunEr
         })
         .detach();
 
+    let status = Arc::new(Mutex::new(SimulatorStatus {
+        realtime_factor_target: realtime_factor,
+        ..SimulatorStatus::default()
+    }));
+    let (chunks_tx, chunks_rx) = smol::channel::bounded::<Vec<TopicMessage>>(CHUNK_QUEUE);
+    let (changes_tx, changes_rx) = smol::channel::unbounded::<RuntimeChange>();
+    let (refusals_tx, refusals_rx) = smol::channel::unbounded::<String>();
+    let stop_flag = Arc::new(AtomicBool::new(false));
+    let simulation = Simulation {
+        engine,
+        builder,
+        pacer,
+        start,
+        chunk_samples,
+        chunk_ns,
+        duration_ns,
+        status: Arc::clone(&status),
+        changes: changes_rx,
+        refusals: refusals_tx,
+        chunks: chunks_tx,
+        stop: Arc::clone(&stop_flag),
+    };
+    let sim_thread = std::thread::Builder::new()
+        .name("gearbox-sim".into())
+        .spawn(move || simulation.run())
+        .map_err(|e| NodeRunError::Thread(e.to_string()))?;
+
     let mut book = RejectionBook {
         status_count: 0,
         last: String::new(),
         limit: LogRateLimit::new(10, 1.0),
     };
-    let mut status = SimulatorStatus {
-        realtime_factor_target: realtime_factor,
-        ..SimulatorStatus::default()
-    };
     let mut lateness = LatenessStats::default();
     let mut published: u64 = 0;
-    let mut compute = Duration::ZERO;
-    let mut simulated_ns: i64 = 0;
-    let start = Instant::now();
     let mut window = (start, 0i64);
+    let mut last_due_ns = 0i64;
 
     let result: Result<(), NodeRunError> = smol::block_on(executor.run(async {
         let mut pending: VecDeque<TopicMessage> = VecDeque::new();
-        let mut scratch: Vec<TopicMessage> = Vec::new();
-        let mut block = Block::default();
         let mut crack_stream = Box::pin(crack_input.async_stream());
         let mut torque_stream = Box::pin(torque_input.async_stream());
         let mut stop = Box::pin(shutdown.wait().fuse());
-        // Newest screened value of each input topic, applied at the next chunk.
+        let mut simulation_done = false;
+        // Newest screened value of each input topic, set at the next turn of the loop.
         let mut requested: [Option<f64>; 2] = [None, None];
         loop {
-            if shutdown.is_requested() {
-                break;
-            }
-            let finished = duration_ns.is_some_and(|d| simulated_ns >= d);
-            if finished && pending.is_empty() {
+            if shutdown.is_requested() || (simulation_done && pending.is_empty()) {
                 break;
             }
             let now_s = start.elapsed().as_secs_f64();
-            // Inputs from topics go through the parameters, so `ros2 param get` shows them and
-            // one validator judges every source.
-            for (slot, topic) in [InputTopic::CrackDepth, InputTopic::LoadTorque].iter().enumerate() {
-                if let Some(value) = requested[slot].take()
-                    && let Err(reason) = node
+            // Topic inputs go through the parameters, so `ros2 param get` shows them and one
+            // validator judges every source (it queues its own rejections).
+            for (slot, topic) in [InputTopic::CrackDepth, InputTopic::LoadTorque]
+                .iter()
+                .enumerate()
+            {
+                if let Some(value) = requested[slot].take() {
+                    let _ = node
                         .inner()
-                        .set_parameter(topic.parameter(), ParameterValue::Double(value))
-                {
-                    // The validator already queued it for logging and counting.
-                    let _ = reason;
+                        .set_parameter(topic.parameter(), ParameterValue::Double(value));
                 }
             }
             while let Ok(r) = rejections_rx.try_recv() {
@@ -460,65 +514,43 @@ pub fn run(args: &RosArgs, options: &RunOptions) -> Result<RunSummary, NodeRunEr
                     &format!("parameter {} = {}: {}", r.name, r.value, r.reason),
                 );
             }
+            while let Ok(why) = refusals_rx.try_recv() {
+                book.reject(&logger, now_s, &why);
+            }
             while let Ok(change) = changes.try_recv() {
+                // The validator accepted the value; derive the engine's change from it.
                 let mut probe = accepted.lock().unwrap_or_else(|e| e.into_inner()).clone();
-                // The validator accepted and recorded it; derive the change from the value.
-                let parsed = check_runtime_change(&mut probe, &change.name, &change.value);
-                let applied = match parsed {
-                    Ok(RuntimeChange::CrackDepth(d)) => engine.set_crack_depth_m(d),
-                    Ok(RuntimeChange::LoadTorque(t)) => engine.set_load_torque_nm(t),
-                    Ok(RuntimeChange::DriverSpeed(n)) => engine.set_driver_speed_rpm(n),
-                    Ok(RuntimeChange::NoiseDensity(side, d)) => engine.set_noise_density(side, d),
-                    Ok(RuntimeChange::Thresholds(t)) => {
-                        builder.set_thresholds(t);
-                        Ok(())
-                    }
-                    Err(_) => Ok(()),
-                };
-                match applied {
-                    Ok(()) => logger.info(&format!(
+                if let Ok(c) = check_runtime_change(&mut probe, &change.name, &change.value) {
+                    logger.info(&format!(
                         "parameter {} set to {:?}",
                         change.name, change.value
-                    )),
-                    Err(e) => book.reject(
-                        &logger,
-                        now_s,
-                        &format!("parameter {}: the engine refused it: {e}", change.name),
-                    ),
+                    ));
+                    let _ = changes_tx.try_send(c);
                 }
             }
-            status.rejected_inputs = book.status_count;
-            status.last_rejection = book.last.clone();
-
-            // Simulate ahead: one chunk past the wall clock (paced), or one chunk whenever the
-            // queue is empty (unpaced).
-            let horizon = pacer.simulated_now_ns(start.elapsed()).saturating_add(chunk_ns);
-            while !duration_ns.is_some_and(|d| simulated_ns >= d)
-                && (if pacer.is_unpaced() { pending.is_empty() } else { simulated_ns <= horizon })
             {
-                let began = Instant::now();
-                block.clear();
-                engine.advance(chunk_samples, &mut block)?;
-                builder.push(&block, &engine, &status, &mut scratch);
-                pending.extend(scratch.drain(..));
-                simulated_ns += chunk_ns;
-                compute += began.elapsed();
+                let mut s = status.lock().unwrap_or_else(|e| e.into_inner());
+                s.rejected_inputs = book.status_count;
+                s.last_rejection = book.last.clone();
+            }
+            while let Ok(chunk) = chunks_rx.try_recv() {
+                pending.extend(chunk);
             }
 
             // Publish everything that is due.
             while let Some(front) = pending.front() {
-                let deadline = pacer.deadline(front.due_ns);
                 let now = start.elapsed();
-                if now < deadline {
+                if now < pacer.deadline(front.due_ns) {
                     break;
                 }
                 let message = pending.pop_front().expect("front exists");
                 let late = pacer.lateness(message.due_ns, now);
                 if !pacer.is_unpaced() {
                     lateness.record(late);
-                    status.max_lateness_s = status.max_lateness_s.max(late.as_secs_f64());
+                    let mut s = status.lock().unwrap_or_else(|e| e.into_inner());
+                    s.max_lateness_s = s.max_lateness_s.max(late.as_secs_f64());
                     if late.as_nanos() > chunk_ns as u128 {
-                        status.late_messages += 1;
+                        s.late_messages += 1;
                     }
                 }
                 if let Some(rec) = &mut recorder {
@@ -526,44 +558,36 @@ pub fn run(args: &RosArgs, options: &RunOptions) -> Result<RunSummary, NodeRunEr
                     rec.write(&message, time_ns)?;
                 }
                 let due_ns = message.due_ns;
-                if publishers.publish(message, pacer.is_unpaced()).await {
-                    published += 1;
-                } else {
-                    status.dropped_messages += 1;
-                }
-                // Achieved factor over windows of about one wall second.
-                let wall = window.0.elapsed();
-                if wall >= Duration::from_secs(1) {
-                    status.realtime_factor_achieved =
-                        (due_ns - window.1) as f64 * 1e-9 / wall.as_secs_f64();
-                    window = (Instant::now(), due_ns);
+                last_due_ns = last_due_ns.max(due_ns);
+                let ok = publishers.publish(message, pacer.is_unpaced()).await;
+                {
+                    let mut s = status.lock().unwrap_or_else(|e| e.into_inner());
+                    if ok {
+                        published += 1;
+                    } else {
+                        s.dropped_messages += 1;
+                    }
+                    // Achieved factor over windows of about one wall second.
+                    let wall = window.0.elapsed();
+                    if wall >= Duration::from_secs(1) {
+                        s.realtime_factor_achieved =
+                            (due_ns - window.1) as f64 * 1e-9 / wall.as_secs_f64();
+                        window = (Instant::now(), due_ns);
+                    }
                 }
             }
 
-            if pacer.is_unpaced() {
-                // Let the spinner and the subscriptions run between chunks.
-                for slot in 0..2 {
-                    let stream = if slot == 0 { &mut crack_stream } else { &mut torque_stream };
-                    while let Some(Some(item)) = stream.next().now_or_never() {
-                        if let Ok((msg, _)) = item {
-                            let topic = if slot == 0 { InputTopic::CrackDepth } else { InputTopic::LoadTorque };
-                            match screen_input(topic, msg.data) {
-                                Ok(v) => requested[slot] = Some(v),
-                                Err(why) => book.reject(&logger, now_s, &why),
-                            }
-                        }
-                    }
-                }
-                smol::future::yield_now().await;
-                continue;
-            }
             let wake = pending
                 .front()
                 .map(|m| start + pacer.deadline(m.due_ns))
-                .unwrap_or_else(|| Instant::now() + Duration::from_millis(1));
+                .unwrap_or_else(|| Instant::now() + Duration::from_secs(1));
             futures::select! {
                 _ = stop => break,
                 _ = FutureExt::fuse(smol::Timer::at(wake)) => {},
+                chunk = chunks_rx.recv().fuse() => match chunk {
+                    Ok(chunk) => pending.extend(chunk),
+                    Err(_) => simulation_done = true,
+                },
                 item = crack_stream.next() => if let Some(Ok((msg, _))) = item {
                     match screen_input(InputTopic::CrackDepth, msg.data) {
                         Ok(v) => requested[0] = Some(v),
@@ -580,25 +604,156 @@ pub fn run(args: &RosArgs, options: &RunOptions) -> Result<RunSummary, NodeRunEr
         }
         Ok(())
     }));
+    stop_flag.store(true, Ordering::SeqCst);
+    chunks_rx.close();
+    let outcome = sim_thread
+        .join()
+        .map_err(|_| NodeRunError::Thread("the simulation thread panicked".into()))?;
     let wall_s = start.elapsed().as_secs_f64();
+    let final_status = status.lock().unwrap_or_else(|e| e.into_inner()).clone();
     let summary = RunSummary {
-        simulated_s: simulated_ns as f64 * 1e-9,
+        simulated_s: last_due_ns as f64 * 1e-9,
         wall_s,
         published,
         lateness,
-        status,
-        compute_s: compute.as_secs_f64(),
+        status: final_status,
+        compute_s: outcome.compute.as_secs_f64(),
+        max_chunk_compute_s: outcome.max_chunk.as_secs_f64(),
     };
     if let Some(rec) = recorder {
         let bag = rec.bag.finish()?;
-        logger.info(&format!("bag finished: {bag:?}"));
+        logger.info(&format!(
+            "bag finished: {} messages in {}",
+            bag.message_count,
+            bag.dir.display()
+        ));
     }
     match shutdown.received_signal() {
         Some(signal) => logger.info(&format!("stopping on signal {signal}: {summary}")),
         None => logger.info(&format!("stopping: {summary}")),
     }
     result?;
+    outcome.result?;
     drop(executor);
     drop(node);
     Ok(summary)
+}
+
+/// Wall time between start-up and simulated t = 0.
+const START_LEAD: Duration = Duration::from_millis(50);
+
+/// How many chunks ahead of the wall clock a paced simulation runs: inputs take effect at
+/// most this many batches (plus one) after they arrive.
+const LOOKAHEAD_CHUNKS: i64 = 2;
+
+/// Chunks the simulation may run ahead of publication (bounded: flat memory, and the
+/// back-pressure of an unpaced run).
+const CHUNK_QUEUE: usize = 4;
+
+/// The engine and the topic layer on their own thread, so that a slow chunk (a feature
+/// window's FFTs, a crack change's map rebuild) never delays a publication that is due.
+struct Simulation {
+    engine: Gearbox,
+    builder: TopicBuilder,
+    pacer: Pacer,
+    start: Instant,
+    chunk_samples: usize,
+    chunk_ns: i64,
+    duration_ns: Option<i64>,
+    status: Arc<Mutex<SimulatorStatus>>,
+    changes: smol::channel::Receiver<RuntimeChange>,
+    refusals: smol::channel::Sender<String>,
+    chunks: smol::channel::Sender<Vec<TopicMessage>>,
+    stop: Arc<AtomicBool>,
+}
+
+struct SimulationOutcome {
+    result: Result<(), NodeRunError>,
+    compute: Duration,
+    max_chunk: Duration,
+}
+
+impl Simulation {
+    fn run(mut self) -> SimulationOutcome {
+        let mut compute = Duration::ZERO;
+        let mut max_chunk = Duration::ZERO;
+        let mut block = Block::default();
+        let mut simulated_ns: i64 = 0;
+        let result = loop {
+            if self.stop.load(Ordering::SeqCst)
+                || self.duration_ns.is_some_and(|d| simulated_ns >= d)
+            {
+                break Ok(());
+            }
+            // Paced: simulate the chunk starting at `simulated_ns` LOOKAHEAD_CHUNKS chunks
+            // before it is due, so its messages exist when their deadlines come even when the
+            // chunk is slow (a feature window costs about one chunk of compute).
+            if !self.pacer.is_unpaced() {
+                let lead_ns = LOOKAHEAD_CHUNKS * self.chunk_ns;
+                let wake = self.start + self.pacer.deadline(simulated_ns - lead_ns);
+                let now = Instant::now();
+                if wake > now {
+                    // Short sleeps keep shutdown prompt.
+                    std::thread::sleep((wake - now).min(Duration::from_millis(50)));
+                    continue;
+                }
+            }
+            while let Ok(change) = self.changes.try_recv() {
+                if let Err(why) = self.apply(change) {
+                    let _ = self.refusals.try_send(why);
+                }
+            }
+            let began = Instant::now();
+            block.clear();
+            if let Err(e) = self.engine.advance(self.chunk_samples, &mut block) {
+                break Err(e.into());
+            }
+            let status = self
+                .status
+                .lock()
+                .unwrap_or_else(|e| e.into_inner())
+                .clone();
+            let mut messages = Vec::new();
+            self.builder
+                .push(&block, &self.engine, &status, &mut messages);
+            simulated_ns += self.chunk_ns;
+            let spent = began.elapsed();
+            compute += spent;
+            max_chunk = max_chunk.max(spent);
+            if self.chunks.send_blocking(messages).is_err() {
+                break Ok(());
+            }
+        };
+        SimulationOutcome {
+            result,
+            compute,
+            max_chunk,
+        }
+    }
+
+    fn apply(&mut self, change: RuntimeChange) -> Result<(), String> {
+        let refused = |what: &str, e: SimError| format!("{what}: the engine refused it: {e}");
+        match change {
+            RuntimeChange::CrackDepth(d) => self
+                .engine
+                .set_crack_depth_m(d)
+                .map_err(|e| refused("crack_depth_m", e)),
+            RuntimeChange::LoadTorque(t) => self
+                .engine
+                .set_load_torque_nm(t)
+                .map_err(|e| refused("load_torque_nm", e)),
+            RuntimeChange::DriverSpeed(n) => self
+                .engine
+                .set_driver_speed_rpm(n)
+                .map_err(|e| refused("driver_speed_rpm", e)),
+            RuntimeChange::NoiseDensity(side, d) => self
+                .engine
+                .set_noise_density(side, d)
+                .map_err(|e| refused("noise density", e)),
+            RuntimeChange::Thresholds(t) => {
+                self.builder.set_thresholds(t);
+                Ok(())
+            }
+        }
+    }
 }
