@@ -115,27 +115,30 @@ fn invalid(field: &'static str, value: impl ToString, reason: impl Into<String>)
 }
 
 /// Thresholds that set the level of the `"<node>: gear mesh"` status: WARN when an indicator
-/// reaches its `*_warn` value, ERROR at its `*_error` value (levels of REP-107).
+/// reaches its `*_warn` value, ERROR at its `*_error` value (levels of REP-107). Defaults are
+/// set for the seed's gearbox with the default sensor, where this model gives (measured, 60 N m,
+/// 2000 rpm) FM4 1.73 / NA4 1.75 healthy, 2.38 / 2.71 at 1.2 mm and 9.3 / 11.0 at 2.5 mm: a
+/// crack of about 1 mm turns the status WARN, one of about 2 mm ERROR. (FM4 is lower than a
+/// Gaussian's 3 because the model's difference signal is deterministic, without run noise.)
 #[derive(Debug, Clone, PartialEq)]
 pub struct DiagnosticThresholds {
-    /// FM4 (kurtosis of the difference signal; about 3 for a healthy gear) for WARN
-    /// (default: 3.5).
+    /// FM4 (kurtosis of the difference signal) for WARN (default: 2.2).
     pub fm4_warn: f64,
-    /// FM4 for ERROR (default: 4.5).
+    /// FM4 for ERROR (default: 4.0).
     pub fm4_error: f64,
-    /// NA4 for WARN (default: 3.5).
+    /// NA4 for WARN (default: 2.5).
     pub na4_warn: f64,
-    /// NA4 for ERROR (default: 4.5).
+    /// NA4 for ERROR (default: 5.0).
     pub na4_error: f64,
 }
 
 impl Default for DiagnosticThresholds {
     fn default() -> Self {
         Self {
-            fm4_warn: 3.5,
-            fm4_error: 4.5,
-            na4_warn: 3.5,
-            na4_error: 4.5,
+            fm4_warn: 2.2,
+            fm4_error: 4.0,
+            na4_warn: 2.5,
+            na4_error: 5.0,
         }
     }
 }

@@ -298,8 +298,9 @@ fn diagnostics_name_the_node_and_set_hardware_id() {
 fn thresholds_set_the_gear_mesh_level() {
     let mut set = run().features[0].1.clone();
     let thresholds = DiagnosticThresholds::default();
-    set.fm4 = 3.0;
-    set.na4 = 3.0;
+    // The healthy seed gearbox's values (measured, see DiagnosticThresholds).
+    set.fm4 = 1.73;
+    set.na4 = 1.75;
     assert_eq!(thresholds.level_of(&set).0, DiagnosticStatus::OK);
     set.fm4 = thresholds.fm4_warn;
     assert_eq!(thresholds.level_of(&set).0, DiagnosticStatus::WARN);

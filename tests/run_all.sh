@@ -49,6 +49,8 @@ cargo test --locked
 
 step "peer tests (private network namespace)"
 cargo build --locked --bins --examples
+# The node's peer tests run it at real time: they need the optimised build.
+cargo build --locked --release --bin gearbox_sim
 tests/peers/netns.sh target/peer-venv/bin/python -m pytest tests/peers -q -p no:cacheprovider
 
 step "network rule: no DDS multicast group on eth0"

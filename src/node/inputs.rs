@@ -90,6 +90,19 @@ impl LogRateLimit {
     }
 }
 
+impl LogRateLimit {
+    /// After a window with suppressed lines has ended: their number (once), so a flood that
+    /// stopped is still summed up.
+    pub fn flush(&mut self, now_s: f64) -> Option<u64> {
+        if self.suppressed > 0 && now_s - self.window_start_s >= self.window_s {
+            self.window_start_s = now_s;
+            self.in_window = 0;
+            return Some(std::mem::take(&mut self.suppressed));
+        }
+        None
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -117,5 +130,9 @@ mod tests {
         // A new window: the first line reports the two suppressed.
         assert_eq!(limit.admit(1.05), Some(2));
         assert_eq!(limit.admit(1.06), Some(0));
+        assert_eq!(limit.admit(1.07), None);
+        assert_eq!(limit.flush(1.5), None, "the window is still open");
+        assert_eq!(limit.flush(2.1), Some(1));
+        assert_eq!(limit.flush(3.5), None, "reported once");
     }
 }

@@ -254,25 +254,25 @@ pub static NODE_PARAMETERS: &[NodeParamSpec] = &[
         "diagnostics.fm4_warn",
         topics.thresholds.fm4_warn,
         Runtime,
-        "FM4 at which the gear mesh status turns WARN (default: 3.5)"
+        "FM4 at which the gear mesh status turns WARN (default: 2.2)"
     ),
     node_double!(
         "diagnostics.fm4_error",
         topics.thresholds.fm4_error,
         Runtime,
-        "FM4 at which the gear mesh status turns ERROR (default: 4.5)"
+        "FM4 at which the gear mesh status turns ERROR (default: 4.0)"
     ),
     node_double!(
         "diagnostics.na4_warn",
         topics.thresholds.na4_warn,
         Runtime,
-        "NA4 at which the gear mesh status turns WARN (default: 3.5)"
+        "NA4 at which the gear mesh status turns WARN (default: 2.5)"
     ),
     node_double!(
         "diagnostics.na4_error",
         topics.thresholds.na4_error,
         Runtime,
-        "NA4 at which the gear mesh status turns ERROR (default: 4.5)"
+        "NA4 at which the gear mesh status turns ERROR (default: 5.0)"
     ),
     node_string!(
         "hardware_id",

@@ -517,6 +517,12 @@ pub fn run(args: &RosArgs, options: &RunOptions) -> Result<RunSummary, NodeRunEr
             while let Ok(why) = refusals_rx.try_recv() {
                 book.reject(&logger, now_s, &why);
             }
+            if let Some(suppressed) = book.limit.flush(now_s) {
+                logger.warn(&format!(
+                    "{suppressed} more rejections not logged (last: {})",
+                    book.last
+                ));
+            }
             while let Ok(change) = changes.try_recv() {
                 // The validator accepted the value; derive the engine's change from it.
                 let mut probe = accepted.lock().unwrap_or_else(|e| e.into_inner()).clone();
