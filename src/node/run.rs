@@ -317,9 +317,10 @@ pub fn run(args: &RosArgs, options: &RunOptions) -> Result<RunSummary, NodeRunEr
     settings.node_name = node.name().to_string();
     settings.publish_clock = sim_time;
 
-    // Unpaced runs go as fast as the subscribers take the data: reliable QoS on every topic.
+    // Unpaced runs go as fast as the subscribers take the data: reliable, keep-all QoS, so a
+    // full send window blocks the writer instead of overwriting unacknowledged samples.
     let data_qos = if pacer.is_unpaced() {
-        qos::RELIABLE_DEFAULT
+        qos::RELIABLE_DEFAULT.history(ros2_client::qos::History::KeepAll)
     } else {
         qos::SENSOR_DATA
     };
