@@ -428,3 +428,30 @@ fn every_launch_config_resolves_to_a_valid_setup() {
     let schedule = steps.2.node.schedule(&steps.2.gearbox).unwrap();
     assert_eq!(schedule.load_torque_nm.value_at(15.0), 90.0);
 }
+
+#[test]
+fn params_files_are_typed_by_the_same_rcl_rules_as_p_values() {
+    // rcl_yaml_param_parser (get_value): YAML 1.1 booleans such as `on`, and integers as C
+    // strtoll reads them (hex), exactly as `-p` values are typed.
+    let dir = tempfile::tempdir().unwrap();
+    let file = write(
+        dir.path(),
+        "rcl.yaml",
+        "/**:\n  ros__parameters:\n    sensor: {driven: {enabled: on}}\n    features: {window_revolutions: 0x10}\n    hardware_id: '42'\n",
+    );
+    let from_file =
+        NodeSetup::from_ros_args(&args(&["--params-file", file.to_str().unwrap()])).unwrap();
+    let from_p = NodeSetup::from_ros_args(&args(&[
+        "-p",
+        "sensor.driven.enabled:=on",
+        "-p",
+        "features.window_revolutions:=0x10",
+        "-p",
+        "hardware_id:='42'",
+    ]))
+    .unwrap();
+    assert!(from_file.gearbox.sensors.driven.enabled);
+    assert_eq!(from_file.gearbox.features.window_revolutions, 16);
+    assert_eq!(from_file.node.topics.hardware_id, "42");
+    assert_eq!(from_file, from_p);
+}

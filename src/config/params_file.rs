@@ -16,6 +16,8 @@
 
 use std::path::{Path, PathBuf};
 
+use yaml_rust2::parser::{Event, Parser, Tag};
+use yaml_rust2::scanner::TScalarStyle;
 use yaml_rust2::{Yaml, YamlLoader};
 
 use super::value::ParamValue;
@@ -82,6 +84,141 @@ pub fn read_params_file(
     })
 }
 
+/// How one YAML scalar (its text, style and tag) becomes a parameter value; lets the ROS node
+/// type params-file values exactly as its `-p` values (rcl's rules, `ros::args`).
+pub type ScalarTyper<'a> = &'a dyn Fn(&str, TScalarStyle, Option<&Tag>) -> ParamValue;
+
+/// [`read_params_file`] with every scalar value typed by `typer` instead of YAML 1.2's core
+/// schema.
+pub fn read_params_file_with(
+    file: &Path,
+    fully_qualified_name: &str,
+    typer: ScalarTyper<'_>,
+) -> Result<Vec<ParamAssignment>, ParamsFileError> {
+    let text = std::fs::read_to_string(file).map_err(|source| ParamsFileError::Io {
+        path: file.to_owned(),
+        source,
+    })?;
+    parse_params_text_with(&text, fully_qualified_name, typer).map_err(|e| match e {
+        ParseError::Syntax(message) => ParamsFileError::Syntax {
+            path: file.to_owned(),
+            message,
+        },
+        ParseError::Structure(message) => ParamsFileError::Structure {
+            path: file.to_owned(),
+            message,
+        },
+    })
+}
+
+/// [`parse_params_text`] with every scalar value typed by `typer` (keys stay text).
+pub fn parse_params_text_with(
+    text: &str,
+    fully_qualified_name: &str,
+    typer: ScalarTyper<'_>,
+) -> Result<Vec<ParamAssignment>, ParseError> {
+    let mut parser = Parser::new_from_str(text);
+    let mut stack: Vec<Partial> = Vec::new();
+    let mut root: Option<Yaml> = None;
+    loop {
+        let (event, _) = parser
+            .next_token()
+            .map_err(|e| ParseError::Syntax(e.to_string()))?;
+        let finished = match event {
+            Event::StreamEnd => break,
+            Event::Scalar(value, style, _, tag) => {
+                Some(if stack.last().is_some_and(Partial::expects_key) {
+                    Yaml::String(value)
+                } else {
+                    typed_scalar(&value, style, tag.as_ref(), typer)
+                })
+            }
+            Event::SequenceStart(..) => {
+                stack.push(Partial::Seq(Vec::new()));
+                None
+            }
+            Event::MappingStart(..) => {
+                stack.push(Partial::Map(yaml_rust2::yaml::Hash::new(), None));
+                None
+            }
+            Event::SequenceEnd | Event::MappingEnd => stack.pop().map(Partial::finish),
+            Event::Alias(_) => {
+                return Err(ParseError::Structure(
+                    "YAML aliases are not supported in params files".into(),
+                ));
+            }
+            _ => None,
+        };
+        if let Some(node) = finished {
+            match stack.last_mut() {
+                Some(parent) => parent.add(node),
+                // Only the first document counts, as in `parse_params_text`.
+                None => {
+                    root.get_or_insert(node);
+                }
+            }
+        }
+    }
+    assignments_of(root.as_ref(), fully_qualified_name)
+}
+
+/// A collection being built from parser events.
+enum Partial {
+    Seq(Vec<Yaml>),
+    Map(yaml_rust2::yaml::Hash, Option<Yaml>),
+}
+
+impl Partial {
+    fn expects_key(&self) -> bool {
+        matches!(self, Partial::Map(_, None))
+    }
+
+    fn add(&mut self, node: Yaml) {
+        match self {
+            Partial::Seq(items) => items.push(node),
+            Partial::Map(map, key) => match key.take() {
+                None => *key = Some(node),
+                Some(k) => {
+                    map.insert(k, node);
+                }
+            },
+        }
+    }
+
+    fn finish(self) -> Yaml {
+        match self {
+            Partial::Seq(items) => Yaml::Array(items),
+            Partial::Map(map, _) => Yaml::Hash(map),
+        }
+    }
+}
+
+fn typed_scalar(
+    value: &str,
+    style: TScalarStyle,
+    tag: Option<&Tag>,
+    typer: ScalarTyper<'_>,
+) -> Yaml {
+    if style == TScalarStyle::Plain
+        && tag.is_none()
+        && matches!(value, "" | "~" | "null" | "Null" | "NULL")
+    {
+        return Yaml::Null;
+    }
+    match typer(value, style, tag) {
+        ParamValue::Bool(b) => Yaml::Boolean(b),
+        ParamValue::Integer(i) => Yaml::Integer(i),
+        ParamValue::Double(d) if d.is_nan() => Yaml::Real(".nan".into()),
+        ParamValue::Double(d) if d.is_infinite() => {
+            Yaml::Real(if d > 0.0 { ".inf" } else { "-.inf" }.into())
+        }
+        ParamValue::Double(d) => Yaml::Real(format!("{d:?}")),
+        ParamValue::String(s) => Yaml::String(s),
+        // A typer types scalars; anything else stays text.
+        _ => Yaml::String(value.to_string()),
+    }
+}
+
 /// The file-independent part of [`read_params_file`].
 #[derive(Debug, Clone, PartialEq)]
 pub enum ParseError {
@@ -97,8 +234,15 @@ pub fn parse_params_text(
     fully_qualified_name: &str,
 ) -> Result<Vec<ParamAssignment>, ParseError> {
     let docs = YamlLoader::load_from_str(text).map_err(|e| ParseError::Syntax(e.to_string()))?;
+    assignments_of(docs.first(), fully_qualified_name)
+}
+
+fn assignments_of(
+    root: Option<&Yaml>,
+    fully_qualified_name: &str,
+) -> Result<Vec<ParamAssignment>, ParseError> {
     let mut out = Vec::new();
-    let Some(root) = docs.first() else {
+    let Some(root) = root else {
         return Ok(out);
     };
     let Yaml::Hash(root) = root else {
@@ -249,6 +393,39 @@ mod tests {
         );
         assert_eq!(got[1].value, ParamValue::Integer(31));
         assert_eq!(got[0].section, "/gearbox/gearbox_sim");
+    }
+
+    #[test]
+    fn a_typer_types_the_values_and_leaves_the_structure() {
+        // A typer that reads YAML 1.1 booleans (as rcl does) gives the same sections as the
+        // default loader, with `yes` a bool instead of a string.
+        let text = "/**:\n  ros__parameters:\n    flag: yes\n    depth: 0.001\n    name: 'x'\n    list: [1, 2]\n/other:\n  ros__parameters: {flag: no}\n";
+        let typer = |v: &str, style: TScalarStyle, _: Option<&Tag>| match (v, style) {
+            ("yes", TScalarStyle::Plain) => ParamValue::Bool(true),
+            (_, TScalarStyle::Plain) => v
+                .parse::<i64>()
+                .map(ParamValue::Integer)
+                .or_else(|_| v.parse::<f64>().map(ParamValue::Double))
+                .unwrap_or_else(|_| ParamValue::String(v.into())),
+            _ => ParamValue::String(v.into()),
+        };
+        let got = parse_params_text_with(text, "/n", &typer).unwrap();
+        let values: Vec<_> = got
+            .iter()
+            .map(|a| (a.name.as_str(), a.value.clone()))
+            .collect();
+        assert_eq!(
+            values,
+            [
+                ("flag", ParamValue::Bool(true)),
+                ("depth", ParamValue::Double(0.001)),
+                ("name", ParamValue::String("x".into())),
+                ("list", ParamValue::IntegerArray(vec![1, 2])),
+            ]
+        );
+        let default = parse_params_text(text, "/n").unwrap();
+        assert_eq!(default[0].value, ParamValue::String("yes".into()));
+        assert_eq!(&default[1..], &got[1..]);
     }
 
     #[test]

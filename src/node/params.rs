@@ -2,22 +2,25 @@
 //! node-only ones ([`NODE_PARAMETERS`]), their start-up values from params files and `-p`, and
 //! the checks of run-time changes.
 //!
-//! One typing path: values reach the node as ros2-client [`ParameterValue`]s (`-p`, typed by
-//! rcl's rules in [`crate::ros::args`]) or as [`ParamValue`]s (params files, via
-//! [`crate::config::read_params_file`]); [`to_param_value`] / [`to_ros_value`] convert at this
-//! one boundary, and every value is applied through the registries' typed setters.
+//! One typing path: every scalar, from `-p` or from a params file, is typed by rcl's rules
+//! ([`crate::ros::args::yaml_scalar_to_parameter_value`]; params files are read with
+//! [`crate::config::params_file::read_params_file_with`] and that typer), and
+//! [`to_param_value`] / [`to_ros_value`] convert between ros2-client's [`ParameterValue`] and
+//! the registries' [`ParamValue`] at this one boundary; every value is applied through the
+//! registries' typed setters.
 
 use std::path::PathBuf;
 
 use ros2_client::ParameterValue;
 
+use crate::config::params_file::read_params_file_with;
 use crate::config::{
     ConfigError, GearboxConfig, Mutability, PARAMETERS, ParamKind, ParamValue, ValueSource,
-    param_spec, read_params_file,
+    param_spec,
 };
 use crate::physics::{GearSide, InputSchedule, Profile};
 use crate::ros::RosArgsError;
-use crate::ros::args::RosArgs;
+use crate::ros::args::{RosArgs, yaml_scalar_to_parameter_value};
 use crate::ros::node::{ParameterSpec, USE_SIM_TIME};
 use crate::topics::{DiagnosticThresholds, TopicSettings};
 
@@ -500,6 +503,17 @@ pub fn to_ros_value(value: &ParamValue) -> ParameterValue {
     }
 }
 
+/// Types a params-file scalar exactly as a `-p` value (rcl's `get_value`), so both sources of
+/// the node's parameters follow one set of rules.
+fn rcl_scalar(
+    value: &str,
+    style: yaml_rust2::scanner::TScalarStyle,
+    tag: Option<&yaml_rust2::parser::Tag>,
+) -> ParamValue {
+    let typed = yaml_scalar_to_parameter_value(value, style, tag);
+    to_param_value(&typed).unwrap_or_else(|| ParamValue::String(value.to_string()))
+}
+
 /// The value as its declared type: an integer where a double (array) is declared converts, as
 /// the registries' setters accept it; anything else stays as it is.
 fn as_declared(kind: ParamKind, value: ParamValue) -> ParamValue {
@@ -560,8 +574,8 @@ impl NodeSetup {
         let mut setup = NodeSetup::default();
         let mut last_origin = ValueSource::Configuration;
         for path in &args.params_files {
-            let assignments =
-                read_params_file(path, &fqn).map_err(|e| NodeParamError::Config(e.into()))?;
+            let assignments = read_params_file_with(path, &fqn, &rcl_scalar)
+                .map_err(|e| NodeParamError::Config(e.into()))?;
             for a in assignments {
                 let origin = ValueSource::File {
                     path: path.clone(),
