@@ -6,11 +6,16 @@
 //! - [`config`] holds the validated configuration and the ROS 2 params-file loader.
 //! - [`report`] draws plots.
 //! - [`ros`] holds the ROS 2 plumbing: `--ros-args`, the node, parameters, QoS, shutdown.
+//! - [`topics`] turns engine blocks into the stamped messages of every topic (pure).
+//! - [`node`] is the ROS 2 node: parameters, real-time pacing, the publishing loop.
+//! - [`dataset`] generates labelled Parquet datasets from sweep specs.
 //! - [`cli`] holds the command-line tools (thin I/O over the layers above).
 
 pub mod cli;
 pub mod config;
+pub mod dataset;
 pub mod msgs;
+pub mod node;
 pub mod physics;
 pub mod recording;
 pub mod report;
@@ -18,3 +23,4 @@ pub mod ros;
 pub mod sensor;
 pub mod signal;
 pub mod sim;
+pub mod topics;
