@@ -107,5 +107,22 @@ pub fn print_params(out: &mut dyn std::io::Write) -> std::io::Result<()> {
             spec.name, spec.kind, value, runtime, spec.description
         )?;
     }
+    // The node's own parameters (ignored by the offline tools).
+    let node = crate::node::NodeParams::default();
+    for spec in crate::node::NODE_PARAMETERS {
+        let runtime = match spec.mutability {
+            crate::config::Mutability::Runtime => "settable",
+            crate::config::Mutability::StartupOnly => "start-up only",
+        };
+        writeln!(
+            out,
+            "| `{}` | {} | `{}` | {} | {} (node only) |",
+            spec.name,
+            spec.kind,
+            spec.get(&node),
+            runtime,
+            spec.description
+        )?;
+    }
     Ok(())
 }
