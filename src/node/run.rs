@@ -422,7 +422,11 @@ pub fn run(args: &RosArgs, options: &RunOptions) -> Result<RunSummary, NodeRunEr
     };
     let builder = TopicBuilder::new(&setup.gearbox, &settings, &engine, epoch_ns)?;
     let model_rate_hz = engine.model_rate_hz();
-    let chunk_samples = ((settings.vibration_batch_s * model_rate_hz).round() as usize).max(1);
+    let batch_samples = ((settings.vibration_batch_s * model_rate_hz).round() as usize).max(1);
+    let batch_ns = sample_time_ns(batch_samples as u64, model_rate_hz);
+    // The engine runs in quarter batches, so that an input takes effect within one batch of
+    // its arrival while the lookahead still covers the slowest chunk.
+    let chunk_samples = batch_samples.div_ceil(CHUNKS_PER_BATCH).max(1);
     let chunk_ns = sample_time_ns(chunk_samples as u64, model_rate_hz);
     let duration_ns = options.duration_s.map(|d| (d * 1e9).round() as i64);
 
@@ -556,7 +560,7 @@ pub fn run(args: &RosArgs, options: &RunOptions) -> Result<RunSummary, NodeRunEr
                     lateness.record(late);
                     let mut s = status.lock().unwrap_or_else(|e| e.into_inner());
                     s.max_lateness_s = s.max_lateness_s.max(late.as_secs_f64());
-                    if late.as_nanos() > chunk_ns as u128 {
+                    if late.as_nanos() > batch_ns as u128 {
                         s.late_messages += 1;
                     }
                 }
@@ -649,13 +653,18 @@ pub fn run(args: &RosArgs, options: &RunOptions) -> Result<RunSummary, NodeRunEr
 /// Wall time between start-up and simulated t = 0.
 const START_LEAD: Duration = Duration::from_millis(50);
 
-/// How many chunks ahead of the wall clock a paced simulation runs: inputs take effect at
-/// most this many batches (plus one) after they arrive.
-const LOOKAHEAD_CHUNKS: i64 = 2;
+/// Simulation chunks per published batch.
+const CHUNKS_PER_BATCH: usize = 4;
+
+/// How many chunks ahead of the wall clock a paced simulation runs (3/4 of a batch: 7.5 ms at
+/// the defaults, above the slowest chunk measured, 4.7 ms with a feature window and a crack
+/// change): an input takes effect at most LOOKAHEAD_CHUNKS + 1 chunks, one batch, after it
+/// arrives.
+const LOOKAHEAD_CHUNKS: i64 = 3;
 
 /// Chunks the simulation may run ahead of publication (bounded: flat memory, and the
 /// back-pressure of an unpaced run).
-const CHUNK_QUEUE: usize = 4;
+const CHUNK_QUEUE: usize = 8;
 
 /// The engine and the topic layer on their own thread, so that a slow chunk (a feature
 /// window's FFTs, a crack change's map rebuild) never delays a publication that is due.
