@@ -540,7 +540,7 @@ pub static PARAMETERS: &[ParamSpec] = &[
     double_param!(
         "crack_angle_deg",
         crack.angle_deg,
-        Runtime,
+        StartupOnly,
         "Crack inclination to the tooth centre line, deg, in (0, 90) (default: 60.0)"
     ),
     double_param!(
@@ -573,7 +573,7 @@ pub static PARAMETERS: &[ParamSpec] = &[
         name: "crack.width_profile",
         kind: ParamKind::DoubleArray,
         description: "Relative crack depth (0..1) of each of N equal face-width strips, times crack_depth_m; 1..64 strips (default: [1.0], uniform)",
-        mutability: Mutability::Runtime,
+        mutability: Mutability::StartupOnly,
         get: |c| ParamValue::DoubleArray(c.crack.width_profile.clone()),
         set: |c, v| {
             c.crack.width_profile = v
@@ -604,13 +604,13 @@ pub static PARAMETERS: &[ParamSpec] = &[
     double_param!(
         "crack.second_depth_m",
         crack.second_depth_m,
-        Runtime,
+        StartupOnly,
         "Depth of the second crack, m (default: 0.0)"
     ),
     double_param!(
         "crack.second_angle_deg",
         crack.second_angle_deg,
-        Runtime,
+        StartupOnly,
         "Inclination of the second crack, deg (default: 60.0)"
     ),
     count_param!(
