@@ -12,19 +12,15 @@ use clap::Args;
 
 use super::ConfigArgs;
 use crate::config::GearboxConfig;
-use crate::msgs::diagnostic_msgs::DiagnosticArray;
-use crate::msgs::gearbox_sim::{GearFaultFeatures, GearboxState, VibrationBatch};
-use crate::msgs::rosgraph_msgs::Clock;
-use crate::msgs::sensor_msgs::Imu;
 use crate::physics::GearSide;
 use crate::physics::{
     DynamicsSample, DynamicsSimulator, InputSchedule, IntegratorMode, PhysicsError, Profile,
 };
-use crate::recording::{BagConfig, BagError, BagSummary, BagWriter, QosProfile, Topic};
+use crate::recording::{BagConfig, BagError, BagSummary, QosProfile, TopicBag};
 use crate::report::plot::{Chart, PlotError, Series, draw_charts};
 use crate::sensor::SensorSample;
 use crate::sim::{Block, Gearbox, interpolate_sample};
-use crate::topics::{SimulatorStatus, TopicBuilder, TopicMessage, TopicPayload, TopicSettings};
+use crate::topics::{SimulatorStatus, TopicBuilder, TopicMessage, TopicSettings};
 use std::collections::VecDeque;
 
 /// Flags of `gearbox_sim simulate`.
@@ -787,23 +783,12 @@ fn normalize_namespace(namespace: &str) -> Option<String> {
     ok.then(|| namespace.to_string())
 }
 
-/// The bag topic of each kind of message the node publishes.
-struct RecordedTopics {
-    imu: [Option<Topic<Imu>>; 2],
-    vibration: [Option<Topic<VibrationBatch>>; 2],
-    features: Topic<GearFaultFeatures>,
-    ground_truth: Topic<GearboxState>,
-    diagnostics: Topic<DiagnosticArray>,
-    clock: Option<Topic<Clock>>,
-}
-
 /// Records the node's topics ([`TopicBuilder`]) into a rosbag2: the same messages the node
 /// publishes, with log time = the simulated instant each message is complete
 /// ([`TopicMessage::due_ns`]) and sim-time stamps.
 pub struct TopicRecorder {
-    bag: BagWriter,
+    bag: TopicBag,
     builder: TopicBuilder,
-    topics: RecordedTopics,
     messages: Vec<TopicMessage>,
     status: SimulatorStatus,
 }
@@ -821,56 +806,18 @@ impl TopicRecorder {
     ) -> Result<Self, SimulateCommandError> {
         // Sim time: t = 0 is the first output sample.
         let builder = TopicBuilder::new(config, settings, engine, 0)?;
-        let mut bag = BagWriter::create(dir, bag_config)?;
-        let name = |relative: &str| {
-            if relative.starts_with('/') {
-                relative.to_string()
-            } else {
-                format!("{namespace}/{relative}")
-            }
-        };
-        use crate::topics as t;
-        let mut imu = [None, None];
-        let mut vibration = [None, None];
-        for side in [GearSide::Driver, GearSide::Driven] {
-            if engine.sensor(side).is_none() {
-                continue;
-            }
-            let (imu_topic, vibration_topic) = match side {
-                GearSide::Driver => (t::IMU_TOPIC, t::VIBRATION_TOPIC),
-                GearSide::Driven => (t::DRIVEN_IMU_TOPIC, t::DRIVEN_VIBRATION_TOPIC),
-            };
-            let i = side_index(side);
-            imu[i] = Some(bag.add_topic::<Imu>(&name(imu_topic), &QosProfile::sensor_data())?);
-            vibration[i] =
-                Some(bag.add_topic::<VibrationBatch>(
-                    &name(vibration_topic),
-                    &QosProfile::sensor_data(),
-                )?);
-        }
-        let topics = RecordedTopics {
-            imu,
-            vibration,
-            features: bag.add_topic::<GearFaultFeatures>(
-                &name(t::FEATURES_TOPIC),
-                &QosProfile::reliable(10),
-            )?,
-            ground_truth: bag.add_topic::<GearboxState>(
-                &name(t::GROUND_TRUTH_TOPIC),
-                &QosProfile::reliable(10),
-            )?,
-            diagnostics: bag
-                .add_topic::<DiagnosticArray>(t::DIAGNOSTICS_TOPIC, &QosProfile::reliable(10))?,
-            clock: if settings.publish_clock {
-                Some(bag.add_topic::<Clock>(t::CLOCK_TOPIC, &QosProfile::clock())?)
-            } else {
-                None
-            },
-        };
+        let fitted = [GearSide::Driver, GearSide::Driven].map(|side| engine.sensor(side).is_some());
+        let bag = TopicBag::create(
+            dir,
+            bag_config,
+            fitted,
+            &QosProfile::sensor_data(),
+            settings.publish_clock,
+            |relative| Ok::<_, SimulateCommandError>(format!("{namespace}/{relative}")),
+        )?;
         Ok(Self {
             bag,
             builder,
-            topics,
             messages: Vec::new(),
             status: SimulatorStatus::default(),
         })
@@ -881,33 +828,8 @@ impl TopicRecorder {
         self.messages.clear();
         self.builder
             .push(block, engine, &self.status, &mut self.messages);
-        let topics = &self.topics;
         for message in &self.messages {
-            let time_ns = message.due_ns.max(0) as u64;
-            match &message.payload {
-                TopicPayload::Imu(side, msg) => {
-                    if let Some(topic) = topics.imu[side_index(*side)] {
-                        self.bag.write(topic, msg, time_ns)?;
-                    }
-                }
-                TopicPayload::Vibration(side, msg) => {
-                    if let Some(topic) = topics.vibration[side_index(*side)] {
-                        self.bag.write(topic, msg, time_ns)?;
-                    }
-                }
-                TopicPayload::Features(msg) => self.bag.write(topics.features, msg, time_ns)?,
-                TopicPayload::GroundTruth(msg) => {
-                    self.bag.write(topics.ground_truth, msg, time_ns)?
-                }
-                TopicPayload::Diagnostics(msg) => {
-                    self.bag.write(topics.diagnostics, msg, time_ns)?
-                }
-                TopicPayload::Clock(msg) => {
-                    if let Some(topic) = topics.clock {
-                        self.bag.write(topic, msg, time_ns)?;
-                    }
-                }
-            }
+            self.bag.write(message, message.due_ns.max(0) as u64)?;
         }
         Ok(())
     }

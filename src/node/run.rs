@@ -21,7 +21,7 @@ use crate::msgs::rosgraph_msgs::Clock;
 use crate::msgs::sensor_msgs::Imu;
 use crate::msgs::std_msgs::Float64;
 use crate::physics::GearSide;
-use crate::recording::{BagConfig, BagError, BagWriter, Topic};
+use crate::recording::{BagConfig, BagError, TopicBag};
 use crate::ros::node::USE_SIM_TIME;
 use crate::ros::{
     NodeConfig, RosArgs, RosLogger, RosNode, RosNodeError, ShutdownError, ShutdownSignal, qos,
@@ -145,17 +145,6 @@ struct Publishers {
     clock: Option<Publisher<Clock>>,
 }
 
-/// The bag's topics, by message type.
-struct Recorder {
-    bag: BagWriter,
-    imu: [Option<Topic<Imu>>; 2],
-    vibration: [Option<Topic<VibrationBatch>>; 2],
-    features: Topic<GearFaultFeatures>,
-    ground_truth: Topic<GearboxState>,
-    diagnostics: Topic<DiagnosticArray>,
-    clock: Option<Topic<Clock>>,
-}
-
 fn recording_qos(profile: &QosProfile) -> crate::recording::QosProfile {
     match profile.reliability {
         ros2_client::qos::Reliability::BestEffort => {
@@ -166,29 +155,6 @@ fn recording_qos(profile: &QosProfile) -> crate::recording::QosProfile {
             }
         }
         _ => crate::recording::QosProfile::reliable(10),
-    }
-}
-
-impl Recorder {
-    fn write(&mut self, message: &TopicMessage, time_ns: u64) -> Result<(), BagError> {
-        let side = |s: GearSide| side_index(s);
-        match &message.payload {
-            TopicPayload::Imu(s, m) => match self.imu[side(*s)] {
-                Some(t) => self.bag.write(t, m, time_ns),
-                None => Ok(()),
-            },
-            TopicPayload::Vibration(s, m) => match self.vibration[side(*s)] {
-                Some(t) => self.bag.write(t, m, time_ns),
-                None => Ok(()),
-            },
-            TopicPayload::Features(m) => self.bag.write(self.features, m, time_ns),
-            TopicPayload::GroundTruth(m) => self.bag.write(self.ground_truth, m, time_ns),
-            TopicPayload::Diagnostics(m) => self.bag.write(self.diagnostics, m, time_ns),
-            TopicPayload::Clock(m) => match self.clock {
-                Some(t) => self.bag.write(t, m, time_ns),
-                None => Ok(()),
-            },
-        }
     }
 }
 
@@ -348,32 +314,6 @@ pub fn run(args: &RosArgs, options: &RunOptions) -> Result<RunSummary, NodeRunEr
             None
         },
     };
-    let mut recorder = match setup.record_dir(options.record.as_ref()) {
-        Some(dir) => {
-            let mut bag = BagWriter::create(&dir, BagConfig::default())?;
-            let features_name = node.resolve_topic("fault_features")?;
-            let gt_name = node.resolve_topic("ground_truth")?;
-            let features = bag.add_topic(&features_name, &recording_qos(&qos::RELIABLE_DEFAULT))?;
-            let ground_truth = bag.add_topic(&gt_name, &recording_qos(&qos::RELIABLE_DEFAULT))?;
-            let diagnostics = bag.add_topic("/diagnostics", &recording_qos(&qos::DIAGNOSTICS))?;
-            let clock = if sim_time {
-                Some(bag.add_topic("/clock", &recording_qos(&qos::CLOCK))?)
-            } else {
-                None
-            };
-            logger.info(&format!("recording every topic into {}", dir.display()));
-            Some(Recorder {
-                bag,
-                imu: [None, None],
-                vibration: [None, None],
-                features,
-                ground_truth,
-                diagnostics,
-                clock,
-            })
-        }
-        None => None,
-    };
     for side in [GearSide::Driver, GearSide::Driven] {
         if engine.sensor(side).is_none() {
             continue;
@@ -389,15 +329,24 @@ pub fn run(args: &RosArgs, options: &RunOptions) -> Result<RunSummary, NodeRunEr
         publishers.imu[i] = Some(node.publisher(imu_topic, type_name::<Imu>(), &data_qos)?);
         publishers.vibration[i] =
             Some(node.publisher(vibration_topic, type_name::<VibrationBatch>(), &data_qos)?);
-        if let Some(rec) = &mut recorder {
-            let qos = recording_qos(&data_qos);
-            rec.imu[i] = Some(rec.bag.add_topic(&node.resolve_topic(imu_topic)?, &qos)?);
-            rec.vibration[i] = Some(
-                rec.bag
-                    .add_topic(&node.resolve_topic(vibration_topic)?, &qos)?,
-            );
-        }
     }
+    let mut recorder = match setup.record_dir(options.record.as_ref()) {
+        Some(dir) => {
+            let fitted =
+                [GearSide::Driver, GearSide::Driven].map(|side| engine.sensor(side).is_some());
+            let bag = TopicBag::create(
+                &dir,
+                BagConfig::default(),
+                fitted,
+                &recording_qos(&data_qos),
+                sim_time,
+                |relative| node.resolve_topic(relative).map_err(NodeRunError::from),
+            )?;
+            logger.info(&format!("recording every topic into {}", dir.display()));
+            Some(bag)
+        }
+        None => None,
+    };
     let crack_input = node.subscription::<Float64>(
         InputTopic::CrackDepth.topic(),
         type_name::<Float64>(),
@@ -632,7 +581,7 @@ pub fn run(args: &RosArgs, options: &RunOptions) -> Result<RunSummary, NodeRunEr
         max_chunk_compute_s: outcome.max_chunk.as_secs_f64(),
     };
     if let Some(rec) = recorder {
-        let bag = rec.bag.finish()?;
+        let bag = rec.finish()?;
         logger.info(&format!(
             "bag finished: {} messages in {}",
             bag.message_count,

@@ -13,6 +13,7 @@
 pub mod metadata;
 pub mod qos;
 mod repair;
+pub mod topic_bag;
 mod writer;
 
 use std::path::PathBuf;
@@ -20,6 +21,7 @@ use std::path::PathBuf;
 pub use metadata::{BagMetadata, MetadataVersion, TopicInfo};
 pub use qos::{Durability, History, QosProfile, Reliability};
 pub use repair::{RepairReport, repair, repair_with};
+pub use topic_bag::TopicBag;
 pub use writer::{BagConfig, BagSummary, BagWriter, ChunkCompression, RawTopic, RawTopicId, Topic};
 
 use crate::msgs::{CdrError, DefinitionError};
