@@ -16,11 +16,11 @@
 
 use std::path::{Path, PathBuf};
 
+use yaml_rust2::Yaml;
 use yaml_rust2::parser::{Event, Parser, Tag};
 use yaml_rust2::scanner::TScalarStyle;
-use yaml_rust2::{Yaml, YamlLoader};
 
-use super::value::ParamValue;
+use super::value::{ParamValue, rcl_scalar};
 
 /// One parameter assignment read from a file.
 #[derive(Debug, Clone, PartialEq)]
@@ -63,7 +63,8 @@ pub enum ParamsFileError {
 }
 
 /// Reads the parameter assignments of `file` that apply to the node `fully_qualified_name`
-/// (e.g. `/gearbox/gearbox_sim`).
+/// (e.g. `/gearbox/gearbox_sim`), scalars typed by rcl's rules ([`rcl_scalar`]), as the node
+/// types its `-p` arguments.
 pub fn read_params_file(
     file: &Path,
     fully_qualified_name: &str,
@@ -88,8 +89,7 @@ pub fn read_params_file(
 /// type params-file values exactly as its `-p` values (rcl's rules, `ros::args`).
 pub type ScalarTyper<'a> = &'a dyn Fn(&str, TScalarStyle, Option<&Tag>) -> ParamValue;
 
-/// [`read_params_file`] with every scalar value typed by `typer` instead of YAML 1.2's core
-/// schema.
+/// [`read_params_file`] with every scalar value typed by `typer` instead of rcl's rules.
 pub fn read_params_file_with(
     file: &Path,
     fully_qualified_name: &str,
@@ -233,8 +233,7 @@ pub fn parse_params_text(
     text: &str,
     fully_qualified_name: &str,
 ) -> Result<Vec<ParamAssignment>, ParseError> {
-    let docs = YamlLoader::load_from_str(text).map_err(|e| ParseError::Syntax(e.to_string()))?;
-    assignments_of(docs.first(), fully_qualified_name)
+    parse_params_text_with(text, fully_qualified_name, &rcl_scalar)
 }
 
 fn assignments_of(
@@ -423,8 +422,9 @@ mod tests {
                 ("list", ParamValue::IntegerArray(vec![1, 2])),
             ]
         );
+        // The default typer is rcl's (`get_value`): `yes` is a YAML 1.1 boolean there too.
         let default = parse_params_text(text, "/n").unwrap();
-        assert_eq!(default[0].value, ParamValue::String("yes".into()));
+        assert_eq!(default[0].value, ParamValue::Bool(true));
         assert_eq!(&default[1..], &got[1..]);
     }
 

@@ -14,13 +14,14 @@ use std::path::PathBuf;
 use ros2_client::ParameterValue;
 
 use crate::config::params_file::read_params_file_with;
+use crate::config::value::rcl_scalar;
 use crate::config::{
     ConfigError, GearboxConfig, Mutability, PARAMETERS, ParamKind, ParamValue, ValueSource,
     param_spec,
 };
 use crate::physics::{GearSide, InputSchedule, Profile};
 use crate::ros::RosArgsError;
-use crate::ros::args::{RosArgs, yaml_scalar_to_parameter_value};
+use crate::ros::args::RosArgs;
 use crate::ros::node::{ParameterSpec, USE_SIM_TIME};
 use crate::topics::{DiagnosticThresholds, TopicSettings};
 
@@ -501,17 +502,6 @@ pub fn to_ros_value(value: &ParamValue) -> ParameterValue {
         ParamValue::DoubleArray(v) => ParameterValue::DoubleArray(v.clone()),
         ParamValue::StringArray(v) => ParameterValue::StringArray(v.clone()),
     }
-}
-
-/// Types a params-file scalar exactly as a `-p` value (rcl's `get_value`), so both sources of
-/// the node's parameters follow one set of rules.
-fn rcl_scalar(
-    value: &str,
-    style: yaml_rust2::scanner::TScalarStyle,
-    tag: Option<&yaml_rust2::parser::Tag>,
-) -> ParamValue {
-    let typed = yaml_scalar_to_parameter_value(value, style, tag);
-    to_param_value(&typed).unwrap_or_else(|| ParamValue::String(value.to_string()))
 }
 
 /// The value as its declared type: an integer where a double (array) is declared converts, as

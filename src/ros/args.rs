@@ -15,6 +15,8 @@
 use std::path::PathBuf;
 
 use ros2_client::ParameterValue;
+
+use crate::config::value::{ParamValue, rcl_scalar};
 use thiserror::Error;
 use yaml_rust2::parser::{Event, Parser, Tag};
 use yaml_rust2::scanner::TScalarStyle;
@@ -550,85 +552,19 @@ fn sequence_value(items: Vec<ParameterValue>) -> Result<ParameterValue, String> 
     })
 }
 
-/// Types one YAML scalar exactly as `get_value` in `rcl_yaml_param_parser/src/parse.c`:
-/// a `!!str` tag or quotes give a string; otherwise the YAML 1.1 booleans
-/// (`y`/`yes`/`true`/`on` and `n`/`no`/`false`/`off` in three casings), then an integer as C
-/// `strtoll(s, _, 0)` reads it (so `0x1F` is hex and `017` octal; overflow falls through),
-/// then a double as `strtod` (plus `.inf`/`.nan` forms), else a string.
-/// Shared with the params-file parser so both type values identically.
+/// [`crate::config::value::rcl_scalar`] (rcl's `get_value` rules) as a ros2-client value: one
+/// typing path for `-p` arguments and params files.
 pub fn yaml_scalar_to_parameter_value(
     value: &str,
     style: TScalarStyle,
     tag: Option<&Tag>,
 ) -> ParameterValue {
-    // yaml-rust2 resolves `!!` to the core schema prefix; accept both spellings.
-    let is_str_tag = tag.is_some_and(|t| {
-        t.suffix == "str" && (t.handle == "!!" || t.handle == "tag:yaml.org,2002:")
-    });
-    let quoted = matches!(
-        style,
-        TScalarStyle::SingleQuoted | TScalarStyle::DoubleQuoted
-    );
-    if is_str_tag || quoted {
-        return ParameterValue::String(value.to_string());
+    match rcl_scalar(value, style, tag) {
+        ParamValue::Bool(b) => ParameterValue::Boolean(b),
+        ParamValue::Integer(i) => ParameterValue::Integer(i),
+        ParamValue::Double(d) => ParameterValue::Double(d),
+        _ => ParameterValue::String(value.to_string()),
     }
-    match value {
-        "Y" | "y" | "yes" | "Yes" | "YES" | "true" | "True" | "TRUE" | "on" | "On" | "ON" => {
-            return ParameterValue::Boolean(true);
-        }
-        "N" | "n" | "no" | "No" | "NO" | "false" | "False" | "FALSE" | "off" | "Off" | "OFF" => {
-            return ParameterValue::Boolean(false);
-        }
-        _ => {}
-    }
-    if let Some(i) = c_strtoll_base0(value) {
-        return ParameterValue::Integer(i);
-    }
-    if let Some(d) = c_strtod(value) {
-        return ParameterValue::Double(d);
-    }
-    ParameterValue::String(value.to_string())
-}
-
-/// The whole string as C `strtoll(s, &end, 0)` with `*end == 0` and no `ERANGE`.
-fn c_strtoll_base0(text: &str) -> Option<i64> {
-    let (negative, unsigned) = match text.as_bytes().first()? {
-        b'-' => (true, &text[1..]),
-        b'+' => (false, &text[1..]),
-        _ => (false, text),
-    };
-    let (radix, digits) = if let Some(hex) = unsigned
-        .strip_prefix("0x")
-        .or_else(|| unsigned.strip_prefix("0X"))
-    {
-        (16, hex)
-    } else if unsigned.len() > 1 && unsigned.starts_with('0') {
-        (8, &unsigned[1..])
-    } else {
-        (10, unsigned)
-    };
-    if digits.is_empty() || !digits.chars().all(|c| c.is_digit(radix)) {
-        return None;
-    }
-    // Parse with the sign attached so i64::MIN stays representable.
-    let signed = if negative {
-        format!("-{digits}")
-    } else {
-        digits.to_string()
-    };
-    i64::from_str_radix(&signed, radix).ok()
-}
-
-/// The whole string as C `strtod` (decimal forms, `inf`, `nan`) plus YAML's `.inf`/`.nan`.
-fn c_strtod(text: &str) -> Option<f64> {
-    match text {
-        ".nan" | ".NaN" | ".NAN" => return Some(f64::NAN),
-        ".inf" | ".Inf" | ".INF" | "+.inf" | "+.Inf" | "+.INF" => return Some(f64::INFINITY),
-        "-.inf" | "-.Inf" | "-.INF" => return Some(f64::NEG_INFINITY),
-        _ => {}
-    }
-    // Rust's parser accepts the same decimal/inf/nan grammar as strtod, except hex floats.
-    text.parse::<f64>().ok()
 }
 
 /// Node names: non-empty, `[A-Za-z0-9_]`, not starting with a digit, at most 255 characters
