@@ -3,12 +3,16 @@
 //! dataset generator all drive this one engine; it takes its configuration, inputs and seed as
 //! arguments and knows nothing of ROS, clocks or files.
 //!
-//! Rates. The model's own outputs come at `simulation.sample_rate_hz` (default 20 kHz). When a
-//! sensor is fitted, the dynamics runs on the fine grid of its integrator (that rate times
-//! `simulation.oversampling`, 320 kHz by default, one RK4 step per fine sample: the same
-//! accuracy as the reference mode) and every sensor low-passes and resamples that grid to its
-//! own output data rate, as a real sensor does. Model samples are every `oversampling`-th
-//! fine sample.
+//! Rates. The model's own outputs come at `simulation.sample_rate_hz` (default 20 kHz). Each
+//! fitted sensor's anti-alias filter is an analog Butterworth modelled in the dynamics' state
+//! (docs/design/physics.md section 8.3), so the filtered acceleration is exact at every instant
+//! the dynamics reaches, with no fine grid. A sensor whose clock falls on the model's grid
+//! (output rate = model rate / k) takes every k-th model sample. Otherwise (the IIS3DWB's
+//! 26.667 kHz) the dynamics runs at twice the model rate (half the RK4 steps per sample: the
+//! same steps) and the sensor's instants are filled by quintic Hermite interpolation of the
+//! filtered acceleration and its two time derivatives, which the filter states give exactly;
+//! the interpolation error is about `(2 pi f / 40 kHz)^6 / 46080` of a line at `f` (2e-5 at the
+//! IIS3DWB's 6.3 kHz corner, 1e-9 at 1 kHz), far below the sensor noise.
 //!
 //! Around the engine: [`retime`] puts model samples on a sensor's clock, [`csv`] is the CSV
 //! schema of `simulate`, [`offline`] drives the engine for `simulate`, and [`sink`] is the one
@@ -51,9 +55,17 @@ struct Channel {
     side: GearSide,
     location: SensorLocation,
     sensor: Accelerometer,
+    /// Index of this sensor's filter in the model state (`DynamicsSample::sensor_filtered_accel`).
+    filter_slot: usize,
+    /// Dynamics samples per sensor sample, when that is a whole number.
+    whole_ratio: Option<u64>,
+    /// Dynamics samples per sensor sample.
+    ratio: f64,
     extractor: FeatureExtractor,
     axis: usize,
-    /// Scratch for the features' input.
+    /// Scratch: the filtered accelerations at this block's sensor instants, the features'
+    /// input and the tracked shaft angles.
+    filtered: Vec<[f64; 3]>,
     signal: Vec<f64>,
     angles: Vec<f64>,
 }
@@ -65,6 +77,10 @@ pub struct Block {
     pub model: Vec<DynamicsSample>,
     /// Sensor samples: `[driver, driven]` (empty for a sensor that is not fitted).
     pub sensors: [Vec<SensorSample>; 2],
+    /// What each sensor took, one per sensor sample: the model-frame (x, y, z = 0)
+    /// acceleration at its location through its analog anti-alias filter, before mounting,
+    /// offsets, noise and the ADC, m/s^2.
+    pub sensor_inputs: [Vec<[f64; 3]>; 2],
     /// Feature windows completed in this block: (sensor side, features).
     pub features: Vec<(GearSide, FeatureSet)>,
 }
@@ -75,6 +91,8 @@ impl Block {
         self.model.clear();
         self.sensors[0].clear();
         self.sensors[1].clear();
+        self.sensor_inputs[0].clear();
+        self.sensor_inputs[1].clear();
         self.features.clear();
     }
 }
@@ -83,17 +101,24 @@ impl Block {
 #[derive(Debug)]
 pub struct Gearbox {
     dynamics: DynamicsSimulator,
-    /// Fine samples per model sample (1 when no sensor is fitted).
+    /// Dynamics samples per model sample (1, or 2 when a sensor's clock is off the model grid).
     fine_per_model: usize,
     fine_rate_hz: f64,
     model_rate_hz: f64,
     channels: Vec<Channel>,
     tracked_gear: GearSide,
     fine: Vec<DynamicsSample>,
-    accel: [Vec<[f64; 3]>; 2],
-    /// The last fine sample of the previous block: (time, tracked angle), for interpolation.
-    previous_angle: Option<(f64, f64)>,
+    /// The last dynamics sample of the previous block (for interpolation across blocks).
+    previous_fine: Option<DynamicsSample>,
+    /// Index (since t = 0) of the first dynamics sample of the next block.
+    next_fine_index: u64,
     fine_in_model: usize,
+}
+
+/// Whether `value` is a whole number (to 1e-9 relative).
+fn whole(value: f64) -> Option<u64> {
+    let rounded = value.round();
+    ((value - rounded).abs() <= 1e-9 * value && rounded >= 1.0).then_some(rounded as u64)
 }
 
 impl Gearbox {
@@ -105,15 +130,37 @@ impl Gearbox {
             .filter(|&side| config.sensors.side(side).enabled)
             .collect();
         let model_rate_hz = config.simulation.sample_rate_hz;
-        let mut dynamics_config = config.clone();
-        let fine_per_model = if fitted.is_empty() {
-            1
+        let oversampling = config.simulation.oversampling as usize;
+        let mut sensors = Vec::new();
+        for (slot, &side) in fitted.iter().enumerate() {
+            let sensor_config = config.sensors.side(side).accelerometer_config();
+            let sensor = Accelerometer::new_in_model(
+                &sensor_config,
+                config.sensors.seed,
+                side.index() as u64,
+            )
+            .map_err(|source| SimError::Sensor {
+                side: side.as_str(),
+                source,
+            })?;
+            sensors.push((slot, side, sensor_config, sensor));
+        }
+        // A clock off the model grid is interpolated on a grid twice as fine (same RK4 steps).
+        let off_grid = sensors
+            .iter()
+            .any(|(.., c, _)| whole(model_rate_hz / c.output_rate_hz).is_none());
+        let fine_per_model = if off_grid && oversampling.is_multiple_of(2) {
+            2
         } else {
-            let m = config.simulation.oversampling as usize;
-            dynamics_config.simulation.sample_rate_hz = model_rate_hz * m as f64;
-            dynamics_config.simulation.oversampling = 1;
-            m
+            1
         };
+        let mut dynamics_config = config.clone();
+        dynamics_config.simulation.sample_rate_hz = model_rate_hz * fine_per_model as f64;
+        dynamics_config.simulation.oversampling = (oversampling / fine_per_model) as u32;
+        dynamics_config.dynamics.sensor_filters = sensors
+            .iter()
+            .map(|(_, side, c, _)| Accelerometer::model_filter(c, config.sensor_location(*side)))
+            .collect();
         let fine_rate_hz = dynamics_config.simulation.sample_rate_hz;
         let mut dynamics = dynamics_config.dynamics_simulator(schedule)?;
         dynamics.settle()?;
@@ -124,19 +171,7 @@ impl Gearbox {
         };
         let mesh_hz = config.operating.mesh_frequency_hz(&config.gears);
         let mut channels = Vec::new();
-        for side in fitted {
-            let settings = config.sensors.side(side);
-            let sensor_config = settings.accelerometer_config();
-            let sensor = Accelerometer::new_for_sensor(
-                &sensor_config,
-                fine_rate_hz,
-                config.sensors.seed,
-                side.index() as u64,
-            )
-            .map_err(|source| SimError::Sensor {
-                side: side.as_str(),
-                source,
-            })?;
+        for (filter_slot, side, sensor_config, sensor) in sensors {
             let feature_config = FeatureConfig {
                 sample_rate_hz: sensor.output_rate_hz(),
                 tracked_gear_teeth: config.gears.teeth(tracked_gear),
@@ -147,12 +182,17 @@ impl Gearbox {
                 ..FeatureConfig::default()
             };
             let extractor = FeatureExtractor::new(feature_config, 0.0)?;
+            let ratio = fine_rate_hz / sensor_config.output_rate_hz;
             channels.push(Channel {
                 side,
                 location: config.sensor_location(side),
                 sensor,
+                filter_slot,
+                whole_ratio: whole(ratio),
+                ratio,
                 extractor,
                 axis: config.features.axis.index(),
+                filtered: Vec::new(),
                 signal: Vec::new(),
                 angles: Vec::new(),
             });
@@ -165,8 +205,8 @@ impl Gearbox {
             channels,
             tracked_gear,
             fine: Vec::new(),
-            accel: [Vec::new(), Vec::new()],
-            previous_angle: None,
+            previous_fine: None,
+            next_fine_index: 0,
             fine_in_model: 0,
         })
     }
@@ -253,59 +293,78 @@ impl Gearbox {
         let fine_count = model_samples * self.fine_per_model;
         self.fine.resize(fine_count, DynamicsSample::default());
         self.dynamics.fill(&mut self.fine)?;
-        // Model samples: the fine samples that fall on the model grid.
+        // Model samples: the dynamics samples that fall on the model grid.
         for s in &self.fine {
             if self.fine_in_model == 0 {
                 block.model.push(*s);
             }
             self.fine_in_model = (self.fine_in_model + 1) % self.fine_per_model;
         }
-        if self.channels.is_empty() {
-            return Ok(());
-        }
-        for channel in &self.channels {
-            let buffer = &mut self.accel[channel.side.index()];
-            buffer.clear();
-            let location = channel.location;
-            buffer.extend(self.fine.iter().map(|s| s.accel_mps2_at(location)));
-        }
+        let base = self.next_fine_index;
+        let end = base + fine_count as u64;
         let tracked = self.tracked_gear;
         let angle_of = |s: &DynamicsSample| match tracked {
             GearSide::Driver => s.driver_angle_rad,
             GearSide::Driven => s.driven_angle_rad,
         };
-        let first_fine_time = self.fine.first().map_or(0.0, |s| s.time_s);
-        let inverse_rate = self.fine_rate_hz;
+        let step_s = 1.0 / self.fine_rate_hz;
         for channel in &mut self.channels {
-            let out = &mut block.sensors[channel.side.index()];
-            let start = out.len();
-            channel.sensor.push(&self.accel[channel.side.index()], out);
-            channel.signal.clear();
+            channel.filtered.clear();
             channel.angles.clear();
-            for sample in &out[start..] {
-                channel.signal.push(sample.accel_mps2[channel.axis]);
-                // The tracked shaft angle at the sensor's sample instant, interpolated on the
-                // fine grid (the angle is smooth; the previous block's last sample covers
-                // instants before this block's first).
-                let position = (sample.time_s - first_fine_time) * inverse_rate;
-                let angle = if position < 0.0 {
-                    match self.previous_angle {
-                        Some((t0, a0)) => {
-                            let (t1, a1) = (first_fine_time, angle_of(&self.fine[0]));
-                            a0 + (a1 - a0) * (sample.time_s - t0) / (t1 - t0)
-                        }
-                        None => angle_of(&self.fine[0]),
-                    }
-                } else {
-                    let k = (position.floor() as usize).min(self.fine.len() - 1);
-                    let a0 = angle_of(&self.fine[k]);
-                    match self.fine.get(k + 1) {
-                        Some(next) => a0 + (angle_of(next) - a0) * (position - k as f64),
-                        None => a0,
+            let slot = channel.filter_slot;
+            let mut n = channel.sensor.samples_emitted();
+            loop {
+                // Sensor sample n falls at dynamics position n * ratio (sample 0 at t = 0).
+                let (k, theta) = match channel.whole_ratio {
+                    Some(m) => (n * m, 0.0),
+                    None => {
+                        let position = n as f64 * channel.ratio;
+                        let k = position.floor();
+                        (k as u64, position - k)
                     }
                 };
+                let needs_next = theta > 0.0;
+                if k + u64::from(needs_next) >= end {
+                    break;
+                }
+                let at = |index: u64| -> &DynamicsSample {
+                    if index < base {
+                        self.previous_fine
+                            .as_ref()
+                            .expect("the previous block's last sample")
+                    } else {
+                        &self.fine[(index - base) as usize]
+                    }
+                };
+                let a = at(k);
+                let (value, angle) = if needs_next {
+                    let b = at(k + 1);
+                    let axis = |i: usize| {
+                        crate::physics::quintic_hermite(
+                            a.sensor_filtered_accel[slot][i],
+                            b.sensor_filtered_accel[slot][i],
+                            step_s,
+                            theta,
+                        )
+                    };
+                    let (a0, a1) = (angle_of(a), angle_of(b));
+                    ([axis(0), axis(1), 0.0], a0 + (a1 - a0) * theta)
+                } else {
+                    let f = &a.sensor_filtered_accel[slot];
+                    ([f[0][0], f[1][0], 0.0], angle_of(a))
+                };
+                channel.filtered.push(value);
                 channel.angles.push(angle);
+                n += 1;
             }
+            let out = &mut block.sensors[channel.side.index()];
+            let start = out.len();
+            channel.sensor.push_filtered(&channel.filtered, out);
+            block.sensor_inputs[channel.side.index()].extend_from_slice(&channel.filtered);
+            channel.signal.clear();
+            channel
+                .signal
+                .extend(out[start..].iter().map(|s| s.accel_mps2[channel.axis]));
             let side = channel.side;
             channel
                 .extractor
@@ -313,9 +372,8 @@ impl Gearbox {
                     block.features.push((side, features));
                 })?;
         }
-        if let Some(last) = self.fine.last() {
-            self.previous_angle = Some((last.time_s, angle_of(last)));
-        }
+        self.previous_fine = self.fine.last().copied();
+        self.next_fine_index = end;
         Ok(())
     }
 }
@@ -345,6 +403,16 @@ pub fn interpolate_sample(a: &DynamicsSample, b: &DynamicsSample, w: f64) -> Dyn
         driver_speed_rad_s: mix(a.driver_speed_rad_s, b.driver_speed_rad_s),
         crack_depth_m: mix(a.crack_depth_m, b.crack_depth_m),
         load_torque_nm: mix(a.load_torque_nm, b.load_torque_nm),
+        sensor_filtered_accel: std::array::from_fn(|j| {
+            std::array::from_fn(|axis| {
+                std::array::from_fn(|k| {
+                    mix(
+                        a.sensor_filtered_accel[j][axis][k],
+                        b.sensor_filtered_accel[j][axis][k],
+                    )
+                })
+            })
+        }),
         ..*a
     }
 }

@@ -2,6 +2,7 @@
 //! the corrections of docs/design/physics.md section 6).
 
 use super::PhysicsError;
+use super::analog_filter::{MAX_SENSOR_FILTERS, SensorFilterParams};
 use super::housing::{BandLimitParams, HousingParams};
 
 /// How friction enters the model.
@@ -99,6 +100,11 @@ pub struct DynamicsParams {
     /// The band-limiting filter of the model's outputs (parameters `band_limit.*`; default:
     /// 8th-order Butterworth at 5 kHz, see [`BandLimitParams`]).
     pub band_limit: BandLimitParams,
+    /// The analog anti-alias filters of the fitted sensors, modelled in the state (not a
+    /// parameter of its own: the engine fills it from the sensors' configuration; default
+    /// none).
+    #[serde(skip)]
+    pub sensor_filters: Vec<SensorFilterParams>,
 }
 
 impl Default for DynamicsParams {
@@ -116,6 +122,7 @@ impl Default for DynamicsParams {
             driver_torque_mode: DriverTorqueMode::Balanced,
             housing: HousingParams::default(),
             band_limit: BandLimitParams::default(),
+            sensor_filters: Vec::new(),
         }
     }
 }
@@ -139,6 +146,33 @@ impl DynamicsParams {
             band_limit: BandLimitParams::disabled(),
             ..Self::default()
         }
+    }
+
+    /// Checks the sensor filters: each valid, at most [`MAX_SENSOR_FILTERS`], on the housing
+    /// only when there is one.
+    pub fn validate_sensor_filters(&self) -> Result<(), PhysicsError> {
+        if self.sensor_filters.len() > MAX_SENSOR_FILTERS {
+            return Err(PhysicsError::InvalidInput {
+                field: "sensor_filters",
+                reason: format!(
+                    "{} sensor filters; the model carries at most {MAX_SENSOR_FILTERS}",
+                    self.sensor_filters.len()
+                ),
+            });
+        }
+        for filter in &self.sensor_filters {
+            filter.validate()?;
+            if filter.location.on_housing() && !self.housing.enabled {
+                return Err(PhysicsError::InvalidInput {
+                    field: "location",
+                    reason: format!(
+                        "a sensor at {} needs the housing (housing.enabled is false)",
+                        filter.location.as_str()
+                    ),
+                });
+            }
+        }
+        Ok(())
     }
 
     /// Checks ranges (the housing and band-limit parameters have their own `validate`).

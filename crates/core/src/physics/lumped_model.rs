@@ -22,9 +22,11 @@
 //! proportional to the load torque `T_g` (the driver torque is `T_p = ratio T_g`).
 
 use super::PhysicsError;
+use super::analog_filter::FilterDesign;
 use super::compliance::GaussRule;
 use super::compliance::Quadrature;
 use super::dynamics_params::{DriverTorqueMode, DynamicsParams, FrictionModel};
+use super::housing::SensorLocation;
 use super::involute::{PairGeometry, tooth_of_pair};
 use super::mesh_stiffness::MeshStiffness;
 use super::params::{GearPairParams, GearSide, MaterialParams, ToothCrack};
@@ -73,13 +75,18 @@ pub fn mesh_deflection_rate_mps(state: &[f64]) -> f64 {
 /// What a block of the linear tail of the state is.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum TailKind {
-    /// The band-limiting filter of displacement coordinate `input` (an index into the state).
+    /// A filter (design `design` of [`Layout::filter_design`]) of coordinate `input` (an index
+    /// into the state; `input_rate` is the index of its rate).
     Filter {
         /// The filtered coordinate.
         input: usize,
+        /// Its rate's index.
+        input_rate: usize,
+        /// Which filter design.
+        design: usize,
     },
-    /// Structural mode `index` of the housing: `[q, q']`, then its filter's states when
-    /// band-limiting is on.
+    /// Structural mode `index` of the housing: `[q, q']`, then the states of each filter that
+    /// acts on the modes ([`Layout::mode_filters`]).
     Mode {
         /// Index into the housing's modes.
         index: usize,
@@ -109,7 +116,20 @@ struct ModeConstants {
     shape: [f64; 4],
 }
 
-/// The state layout and the constants of the housing and the band-limiting filter.
+/// Where the states of one fitted sensor's analog filter are.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct SensorFilterSlots {
+    design: usize,
+    location: SensorLocation,
+    /// Filter start of the x and y coordinate: the gear's centre, or the rigid housing.
+    starts: [usize; 2],
+    /// (input, input rate) state indices of x and y.
+    inputs: [(usize, usize); 2],
+    /// Offset of this filter inside each mode block (housing locations only).
+    mode_offset: Option<usize>,
+}
+
+/// The state layout and the constants of the housing and the filters.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Layout {
     /// Whether the rigid housing (and its modes) is modelled.
@@ -120,45 +140,105 @@ pub struct Layout {
     pub len: usize,
     /// The tail's blocks, in state order.
     pub blocks: Vec<TailBlock>,
-    /// Filter block start of `[x_p, y_p, x_g, y_g, x_h, y_h]` when band-limited.
+    /// Filter designs: the band-limiting one first (when on), then one per sensor.
+    designs: Vec<FilterDesign>,
+    /// Design index of the band-limiting filter.
+    band_design: Option<usize>,
+    /// Band-limiting filter start of `[x_p, y_p, x_g, y_g, x_h, y_h]`.
     filter_of: [Option<usize>; 6],
+    /// (design, offset in the mode block) of each filter acting on the modes.
+    mode_filters: Vec<(usize, usize)>,
+    sensors: Vec<SensorFilterSlots>,
     /// Start of each mode block.
     mode_starts: Vec<usize>,
     modes: Vec<ModeConstants>,
-    /// wc^2 of the filter (rad/s)^2.
-    filter_omega2: f64,
-    /// 2 zeta_k wc of each second-order section.
-    filter_two_zeta_omega: Vec<f64>,
     /// 1 / m_h, k_f, c_f.
     inverse_housing_mass_per_kg: f64,
     mount_stiffness_n_per_m: f64,
     mount_damping_n_s_per_m: f64,
 }
 
+/// The rate state of displacement coordinate `input` (gear pair or rigid housing).
+fn rate_of(input: usize) -> usize {
+    if input >= HOUSING_X {
+        input + HOUSING_VELOCITY
+    } else {
+        input + VELOCITY
+    }
+}
+
 impl Layout {
     fn new(dynamics: &DynamicsParams) -> Self {
         let housing = dynamics.housing.enabled;
         let band = &dynamics.band_limit;
-        let filter_len = if band.enabled { band.order as usize } else { 0 };
         let mech_len = if housing { HOUSED_MECH_LEN } else { STATE_LEN };
+        let mut designs = Vec::new();
+        let band_design = band.enabled.then(|| {
+            designs.push(FilterDesign::from_damping_ratios(
+                band.cutoff_hz,
+                &band.section_damping_ratios(),
+            ));
+            0
+        });
         let mut blocks = Vec::new();
         let mut next = mech_len;
+        let mut push_filter = |blocks: &mut Vec<TailBlock>, design: usize, input: usize, len| {
+            let start = next;
+            blocks.push(TailBlock {
+                start,
+                len,
+                kind: TailKind::Filter {
+                    input,
+                    input_rate: rate_of(input),
+                    design,
+                },
+            });
+            next += len;
+            start
+        };
         let mut filter_of = [None; 6];
-        if band.enabled {
+        if let Some(design) = band_design {
             let inputs: &[usize] = if housing {
                 &[DRIVER_X, DRIVER_Y, DRIVEN_X, DRIVEN_Y, HOUSING_X, HOUSING_Y]
             } else {
                 &[DRIVER_X, DRIVER_Y, DRIVEN_X, DRIVEN_Y]
             };
+            let len = designs[design].len();
             for (slot, &input) in inputs.iter().enumerate() {
-                filter_of[slot] = Some(next);
-                blocks.push(TailBlock {
-                    start: next,
-                    len: filter_len,
-                    kind: TailKind::Filter { input },
-                });
-                next += filter_len;
+                filter_of[slot] = Some(push_filter(&mut blocks, design, input, len));
             }
+        }
+        let mut mode_filters = Vec::new();
+        let mut mode_block_len = 2;
+        if let Some(design) = band_design {
+            mode_filters.push((design, mode_block_len));
+            mode_block_len += designs[design].len();
+        }
+        let mut sensors = Vec::new();
+        for sensor in &dynamics.sensor_filters {
+            let design = designs.len();
+            designs.push(FilterDesign::butterworth(sensor.cutoff_hz, sensor.order));
+            let len = designs[design].len();
+            let coordinates = match sensor.location {
+                SensorLocation::DriverGearBody => [DRIVER_X, DRIVER_Y],
+                SensorLocation::DrivenGearBody => [DRIVEN_X, DRIVEN_Y],
+                SensorLocation::DriverBearing | SensorLocation::DrivenBearing => {
+                    [HOUSING_X, HOUSING_Y]
+                }
+            };
+            let starts = coordinates.map(|input| push_filter(&mut blocks, design, input, len));
+            let mode_offset = (sensor.location.on_housing() && housing).then(|| {
+                mode_filters.push((design, mode_block_len));
+                mode_block_len += len;
+                mode_block_len - len
+            });
+            sensors.push(SensorFilterSlots {
+                design,
+                location: sensor.location,
+                starts,
+                inputs: coordinates.map(|c| (c, rate_of(c))),
+                mode_offset,
+            });
         }
         let mut mode_starts = Vec::new();
         let mut modes = Vec::new();
@@ -168,10 +248,10 @@ impl Layout {
                 mode_starts.push(next);
                 blocks.push(TailBlock {
                     start: next,
-                    len: 2 + filter_len,
+                    len: mode_block_len,
                     kind: TailKind::Mode { index },
                 });
-                next += 2 + filter_len;
+                next += mode_block_len;
                 modes.push(ModeConstants {
                     omega2: omega * omega,
                     two_zeta_omega: 2.0 * mode.damping_ratio * omega,
@@ -180,62 +260,67 @@ impl Layout {
                 });
             }
         }
-        let wc = std::f64::consts::TAU * band.cutoff_hz;
         Self {
             housing,
             mech_len,
             len: next,
             blocks,
+            designs,
+            band_design,
             filter_of,
+            mode_filters,
+            sensors,
             mode_starts,
             modes,
-            filter_omega2: wc * wc,
-            filter_two_zeta_omega: band
-                .section_damping_ratios()
-                .iter()
-                .map(|z| 2.0 * z * wc)
-                .collect(),
             inverse_housing_mass_per_kg: 1.0 / dynamics.housing.mass_kg,
             mount_stiffness_n_per_m: dynamics.housing.mount_stiffness_n_per_m,
             mount_damping_n_s_per_m: dynamics.housing.mount_damping_n_s_per_m,
         }
     }
 
-    /// Whether the model has band-limited outputs.
+    /// Whether the band-limited outputs are computed.
     pub fn band_limited(&self) -> bool {
-        !self.filter_two_zeta_omega.is_empty() && self.filter_of[0].is_some()
+        self.band_design.is_some()
     }
 
-    /// Number of housing modes in the state.
+    /// Number of structural modes.
     pub fn mode_count(&self) -> usize {
         self.modes.len()
     }
 
-    /// Index of mode `r`'s coordinate q_r.
+    /// State index of mode `r`'s coordinate `q_r` (`q_r'` follows).
     pub fn mode_index(&self, r: usize) -> usize {
         self.mode_starts[r]
     }
 
-    /// Index of the band-limited (filtered) value of a filter block starting at `start`.
-    fn filtered_index(&self, start: usize) -> usize {
-        start + 2 * (self.filter_two_zeta_omega.len() - 1)
+    /// Filter design `index` (band-limiting first when on, then one per sensor filter).
+    pub fn filter_design(&self, index: usize) -> &FilterDesign {
+        &self.designs[index]
     }
 
-    /// Band-limited displacement and acceleration of filter slot `slot` (0..6: x_p, y_p, x_g,
-    /// y_g, x_h, y_h), from the state `z` and its derivative `d`.
+    /// Sensor filters in the state.
+    pub fn sensor_filter_count(&self) -> usize {
+        self.sensors.len()
+    }
+
+    /// Band-limited (displacement, acceleration) of slot `[x_p, y_p, x_g, y_g, x_h, y_h]`,
+    /// from the state `z` and its derivative `d`; `None` when not band-limited.
     pub fn filtered(&self, slot: usize, z: &[f64], d: &[f64]) -> Option<(f64, f64)> {
-        let i = self.filtered_index(self.filter_of[slot]?);
+        let design = &self.designs[self.band_design?];
+        let i = design.output_index(self.filter_of[slot]?);
         Some((z[i], d[i + 1]))
     }
 
-    /// Band-limited displacement and acceleration of mode `r` (band-limiting on).
     fn filtered_mode(&self, r: usize, z: &[f64], d: &[f64]) -> (f64, f64) {
-        let i = self.filtered_index(self.mode_starts[r] + 2);
+        let design = self.band_design.expect("band-limited");
+        let offset = self.mode_filters[0].1;
+        let i = self.designs[design].output_index(self.mode_starts[r] + offset);
         (z[i], d[i + 1])
     }
 
-    /// The housing's displacement and acceleration at bearing `location` (0 driver, 1 driven)
-    /// and axis (0 x, 1 y): point values `(x, a)` and band-limited ones (when on).
+    /// Housing displacement and acceleration at `location` (0 driver bearing, 1 driven
+    /// bearing) along `axis` (0 x, 1 y): point values `[x, a]` and, when band-limited, the
+    /// filtered ones.
     pub fn housing_at(
         &self,
         location: usize,
@@ -263,23 +348,34 @@ impl Layout {
         (point, filtered)
     }
 
-    /// Sets a filter block's states to the steady state of a constant input `value`.
-    fn settle_filter(&self, z: &mut [f64], start: usize, value: f64) {
-        for k in 0..self.filter_two_zeta_omega.len() {
-            z[start + 2 * k] = value;
-            z[start + 2 * k + 1] = 0.0;
+    /// What sensor filter `j` passes on along `axis` (0 x, 1 y): the filtered acceleration at
+    /// its location and its first two time derivatives `[m/s^2, m/s^3, m/s^4]`.
+    pub fn sensor_kinematics(&self, j: usize, axis: usize, z: &[f64], d: &[f64]) -> [f64; 3] {
+        let slots = &self.sensors[j];
+        let design = &self.designs[slots.design];
+        let (input, rate) = slots.inputs[axis];
+        let mut out = design.output_kinematics(slots.starts[axis], input, rate, z, d);
+        if let (Some(offset), Some(location)) = (slots.mode_offset, slots.location.housing_index())
+        {
+            for (r, mode) in self.modes.iter().enumerate() {
+                let phi = mode.shape[2 * location + axis];
+                let q = self.mode_starts[r];
+                let k = design.output_kinematics(q + offset, q, q + 1, z, d);
+                for (o, v) in out.iter_mut().zip(k) {
+                    *o += phi * v;
+                }
+            }
         }
+        out
     }
 
-    /// The tail's derivative; `bearing_n` = the bearing forces on the housing.
     #[inline(always)]
     fn tail_derivative(&self, z: &[f64], bearing_n: &[f64; 4], out: &mut [f64]) {
         for block in &self.blocks {
             let s = block.start;
-            let filter_start = match block.kind {
-                TailKind::Filter { input } => {
-                    self.filter_derivative(z, z[input], s, out);
-                    continue;
+            match block.kind {
+                TailKind::Filter { input, design, .. } => {
+                    self.designs[design].derivative(z, z[input], s, out);
                 }
                 TailKind::Mode { index } => {
                     let m = &self.modes[index];
@@ -289,24 +385,11 @@ impl Layout {
                         + m.gain_per_kg[3] * bearing_n[3];
                     out[s] = z[s + 1];
                     out[s + 1] = drive - m.two_zeta_omega * z[s + 1] - m.omega2 * z[s];
-                    s + 2
+                    for &(design, offset) in &self.mode_filters {
+                        self.designs[design].derivative(z, z[s], s + offset, out);
+                    }
                 }
-            };
-            if block.len > 2 {
-                self.filter_derivative(z, z[s], filter_start, out);
             }
-        }
-    }
-
-    #[inline(always)]
-    fn filter_derivative(&self, z: &[f64], input: f64, start: usize, out: &mut [f64]) {
-        let w2 = self.filter_omega2;
-        let mut u = input;
-        for (k, &c) in self.filter_two_zeta_omega.iter().enumerate() {
-            let i = start + 2 * k;
-            out[i] = z[i + 1];
-            out[i + 1] = w2 * (u - z[i]) - c * z[i + 1];
-            u = z[i];
         }
     }
 }
@@ -387,6 +470,7 @@ impl LumpedModel {
         dynamics.validate()?;
         dynamics.housing.validate()?;
         dynamics.band_limit.validate()?;
+        dynamics.validate_sensor_filters()?;
         let g: &PairGeometry = mesh.geometry();
         let (ip, ig) = (dynamics.driver_inertia_kg_m2, dynamics.driven_inertia_kg_m2);
         let (rp, rg) = (g.driver.base_radius_m, g.driven.base_radius_m);
@@ -691,16 +775,16 @@ impl LumpedModel {
         let bearing = self.bearing_forces_n(&z);
         for block in &layout.blocks {
             match block.kind {
-                TailKind::Filter { input } => {
+                TailKind::Filter { input, design, .. } => {
                     let value = z[input];
-                    layout.settle_filter(&mut z, block.start, value);
+                    layout.designs[design].settle(&mut z, block.start, value);
                 }
                 TailKind::Mode { index } => {
                     let m = &layout.modes[index];
                     let q = (0..4).map(|b| m.gain_per_kg[b] * bearing[b]).sum::<f64>() / m.omega2;
                     z[block.start] = q;
-                    if block.len > 2 {
-                        layout.settle_filter(&mut z, block.start + 2, q);
+                    for &(design, offset) in &layout.mode_filters {
+                        layout.designs[design].settle(&mut z, block.start + offset, q);
                     }
                 }
             }

@@ -4,6 +4,7 @@
 //! Nothing here reads files, clocks or the network: every function takes its parameters.
 //! Formulas and model choices: `docs/design/physics.md` (the seed paper's corrected formula set).
 
+pub mod analog_filter;
 pub mod compliance;
 pub mod dynamics_params;
 pub mod housing;
@@ -17,6 +18,7 @@ pub mod simulator;
 pub mod stiffness_table;
 pub mod transition;
 
+pub use analog_filter::{MAX_SENSOR_FILTERS, SensorFilterParams, quintic_hermite};
 pub use compliance::Quadrature;
 pub use dynamics_params::{DriverTorqueMode, DynamicsParams, FrictionModel};
 pub use housing::{BandLimitParams, HousingMode, HousingParams, SensorLocation};

@@ -10,6 +10,7 @@
 //! length of a run.
 
 use super::PhysicsError;
+use super::analog_filter::MAX_SENSOR_FILTERS;
 use super::housing::SensorLocation;
 use super::inputs::{DRIVER_SPEED_RPM, InputSchedule, LOAD_TORQUE_NM, Profile};
 use super::integrator::{SampleSpan, SplitStepRk4};
@@ -214,6 +215,10 @@ pub struct DynamicsSample {
     pub band_limited_housing_displacement_m: [[f64; 2]; 2],
     /// Band-limited housing (x, y) acceleration at `[driver bearing, driven bearing]` (m/s^2).
     pub band_limited_housing_accel_mps2: [[f64; 2]; 2],
+    /// What each sensor filter in the state passes on (`DynamicsParams::sensor_filters`, in
+    /// order; zero for filters not modelled): the (x, y) acceleration at the sensor's location
+    /// through its analog anti-alias filter, `[value m/s^2, rate m/s^3, second rate m/s^4]`.
+    pub sensor_filtered_accel: [[[f64; 3]; 2]; MAX_SENSOR_FILTERS],
 }
 
 impl DynamicsSample {
@@ -658,6 +663,16 @@ impl DynamicsSimulator {
         let band = layout.band_limited();
         let filtered = |slot: usize| layout.filtered(slot, z, a).unwrap_or((0.0, 0.0));
         let f = [filtered(0), filtered(1), filtered(2), filtered(3)];
+        let mut sensor_filtered_accel = [[[0.0; 3]; 2]; MAX_SENSOR_FILTERS];
+        for (j, sensor) in sensor_filtered_accel
+            .iter_mut()
+            .enumerate()
+            .take(layout.sensor_filter_count())
+        {
+            for (axis, value) in sensor.iter_mut().enumerate() {
+                *value = layout.sensor_kinematics(j, axis, z, a);
+            }
+        }
         let newest = self.teeth_of(c.pair_index[0]);
         let older = self.teeth_of(c.pair_index[1]);
         let driver_angle = periods as f64 * self.period_angle_rad + phase;
@@ -709,6 +724,7 @@ impl DynamicsSimulator {
             band_limited_driven_accel_mps2: [f[2].1, f[3].1],
             band_limited_housing_displacement_m,
             band_limited_housing_accel_mps2,
+            sensor_filtered_accel,
         };
     }
 }

@@ -6,12 +6,32 @@ use rand_chacha::ChaCha8Rng;
 use super::adc::Digitiser;
 use super::config::AccelerometerConfig;
 use super::error::SensorError;
+use super::filter::MAX_FILTER_ORDER;
 use super::noise::{GaussMarkovBias, NoiseStream, normal3, sensor_rng};
 use super::resample::{DecimatingLowPass, DecimatingLowPassConfig};
 use super::sample::{SaturatedSample, SensorSample};
+use crate::physics::SensorFilterParams;
+use crate::physics::SensorLocation;
+use crate::physics::analog_filter::FilterDesign;
+
+/// Where the anti-alias filter is.
+#[derive(Debug, Clone)]
+enum AntiAlias {
+    /// A digital Butterworth on a fine grid of model accelerations, then resampling
+    /// ([`Accelerometer::push`]).
+    Digital(DecimatingLowPass),
+    /// An analog filter modelled in the dynamics' state: the sensor is handed the filtered
+    /// acceleration at its own instants ([`Accelerometer::push_filtered`]).
+    InModel {
+        next_index: u64,
+        start_time_s: f64,
+        delay_s: f64,
+    },
+}
 
 /// One accelerometer. Per output sample, in this order: mounting (model -> sensor axes),
-/// anti-alias Butterworth on the fine grid, resampling at `t_n = t0 + n / ODR`, then gravity,
+/// anti-alias Butterworth (analog, in the model state, or digital on a fine grid), sampling at
+/// `t_n = t0 + n / ODR`, then gravity,
 /// constant bias, Gauss-Markov bias and white noise, then saturation and quantisation.
 /// Gravity and biases are added after the filter: they are constant or slow, so the unit DC
 /// gain of the filter would pass them unchanged, and adding them after avoids a start-up step
@@ -19,7 +39,7 @@ use super::sample::{SaturatedSample, SensorSample};
 #[derive(Debug, Clone)]
 pub struct Accelerometer {
     config: AccelerometerConfig,
-    decimator: DecimatingLowPass,
+    anti_alias: AntiAlias,
     digitiser: Digitiser,
     /// Gravity plus constant bias, sensor axes, m/s^2.
     offset_mps2: [f64; 3],
@@ -51,7 +71,62 @@ impl Accelerometer {
         sensor_index: u64,
     ) -> Result<Self, SensorError> {
         config.validate()?;
-        let decimator = DecimatingLowPass::new(&DecimatingLowPassConfig {
+        let decimator = Self::digital_anti_alias(config, internal_rate_hz)?;
+        Ok(Self::with_anti_alias(
+            config,
+            AntiAlias::Digital(decimator),
+            seed,
+            sensor_index,
+        ))
+    }
+
+    /// Sensor `sensor_index` of the run seeded `seed` whose anti-alias filter is modelled in the
+    /// dynamics' state ([`Self::model_filter`]); first output at t = 0. Fed by
+    /// [`Self::push_filtered`].
+    pub fn new_in_model(
+        config: &AccelerometerConfig,
+        seed: u64,
+        sensor_index: u64,
+    ) -> Result<Self, SensorError> {
+        config.validate()?;
+        if config.filter_order < 2 {
+            return Err(SensorError::FilterOrder {
+                field: "filter_order",
+                order: config.filter_order,
+                max: MAX_FILTER_ORDER,
+            });
+        }
+        let delay_s = FilterDesign::butterworth(config.bandwidth_hz, config.filter_order as u32)
+            .group_delay_dc_s();
+        Ok(Self::with_anti_alias(
+            config,
+            AntiAlias::InModel {
+                next_index: 0,
+                start_time_s: 0.0,
+                delay_s,
+            },
+            seed,
+            sensor_index,
+        ))
+    }
+
+    /// The analog anti-alias filter of this sensor at `location`, for the model's state.
+    pub fn model_filter(
+        config: &AccelerometerConfig,
+        location: SensorLocation,
+    ) -> SensorFilterParams {
+        SensorFilterParams {
+            location,
+            cutoff_hz: config.bandwidth_hz,
+            order: config.filter_order as u32,
+        }
+    }
+
+    fn digital_anti_alias(
+        config: &AccelerometerConfig,
+        internal_rate_hz: f64,
+    ) -> Result<DecimatingLowPass, SensorError> {
+        DecimatingLowPass::new(&DecimatingLowPassConfig {
             input_rate_hz: internal_rate_hz,
             output_rate_hz: config.output_rate_hz,
             cutoff_hz: config.bandwidth_hz,
@@ -75,7 +150,15 @@ impl Accelerometer {
                 input_rate_hz,
             },
             other => other,
-        })?;
+        })
+    }
+
+    fn with_anti_alias(
+        config: &AccelerometerConfig,
+        anti_alias: AntiAlias,
+        seed: u64,
+        sensor_index: u64,
+    ) -> Self {
         let mut bias_rng = sensor_rng(seed, sensor_index, NoiseStream::ConstantBias);
         let constant_bias_mps2 = if config.constant_bias_sigma_mps2 > 0.0 {
             normal3(&mut bias_rng, config.constant_bias_sigma_mps2)
@@ -90,9 +173,9 @@ impl Accelerometer {
             1.0 / config.output_rate_hz,
             sensor_rng(seed, sensor_index, NoiseStream::DynamicBias),
         );
-        Ok(Self {
+        Self {
             config: config.clone(),
-            decimator,
+            anti_alias,
             digitiser: Digitiser::new(config.full_scale_mps2(), config.resolution_bits),
             offset_mps2,
             constant_bias_mps2,
@@ -101,14 +184,83 @@ impl Accelerometer {
             white_rng: sensor_rng(seed, sensor_index, NoiseStream::White),
             saturation_counts: [0; 3],
             last_saturations: Vec::new(),
-        })
+        }
     }
 
     /// Sets the time of the first fine-grid sample, s (output `n` is at
     /// `start_time_s + n / output_rate_hz`).
     pub fn with_start_time_s(mut self, start_time_s: f64) -> Self {
-        self.decimator = self.decimator.with_start_time_s(start_time_s);
+        self.anti_alias = match self.anti_alias {
+            AntiAlias::Digital(d) => AntiAlias::Digital(d.with_start_time_s(start_time_s)),
+            AntiAlias::InModel {
+                next_index,
+                delay_s,
+                ..
+            } => AntiAlias::InModel {
+                next_index,
+                start_time_s,
+                delay_s,
+            },
+        };
         self
+    }
+
+    /// Whether the anti-alias filter is modelled in the dynamics' state.
+    pub fn filters_in_model(&self) -> bool {
+        matches!(self.anti_alias, AntiAlias::InModel { .. })
+    }
+
+    /// Instant of output sample `index`, s.
+    pub fn time_of_sample_s(&self, index: u64) -> f64 {
+        match &self.anti_alias {
+            AntiAlias::Digital(d) => d.time_of_output_s(index),
+            AntiAlias::InModel { start_time_s, .. } => {
+                start_time_s + index as f64 / self.config.output_rate_hz
+            }
+        }
+    }
+
+    /// Takes model-frame accelerations already through the analog anti-alias filter, one per
+    /// output instant of this sensor in order (sample `samples_emitted()` first), and appends
+    /// the sensor samples to `out`. A disabled sensor, or one with a digital filter, appends
+    /// nothing (use [`Self::push`]).
+    pub fn push_filtered(&mut self, filtered_model_mps2: &[[f64; 3]], out: &mut Vec<SensorSample>) {
+        self.last_saturations.clear();
+        if !self.config.enabled {
+            return;
+        }
+        let (first, start_time_s) = match &mut self.anti_alias {
+            AntiAlias::InModel {
+                next_index,
+                start_time_s,
+                ..
+            } => {
+                let first = *next_index;
+                *next_index += filtered_model_mps2.len() as u64;
+                (first, *start_time_s)
+            }
+            AntiAlias::Digital(_) => return,
+        };
+        let mounting = self.config.mounting;
+        let rate = self.config.output_rate_hz;
+        let mut back_end = self.back_end();
+        for (k, a) in filtered_model_mps2.iter().enumerate() {
+            let index = first + k as u64;
+            let time_s = start_time_s + index as f64 / rate;
+            out.push(back_end.convert(index, time_s, mounting.apply(*a)));
+        }
+    }
+
+    fn back_end(&mut self) -> BackEnd<'_> {
+        BackEnd {
+            digitiser: &self.digitiser,
+            offset_mps2: self.offset_mps2,
+            dynamic_bias: &mut self.dynamic_bias,
+            white_sigma_mps2: self.white_sigma_mps2,
+            white_rng: &mut self.white_rng,
+            saturation_counts: &mut self.saturation_counts,
+            last_saturations: &mut self.last_saturations,
+        }
     }
 
     /// Feeds fine-grid model-frame accelerations (m/s^2, consecutive samples at the internal
@@ -121,18 +273,18 @@ impl Accelerometer {
             return;
         }
         let mounting = self.config.mounting;
-        let Self {
-            decimator,
-            digitiser,
-            offset_mps2,
-            dynamic_bias,
-            white_sigma_mps2,
-            white_rng,
-            saturation_counts,
-            last_saturations,
-            ..
-        } = self;
-        let white_sigma = *white_sigma_mps2;
+        let AntiAlias::Digital(decimator) = &mut self.anti_alias else {
+            return;
+        };
+        let mut back_end = BackEnd {
+            digitiser: &self.digitiser,
+            offset_mps2: self.offset_mps2,
+            dynamic_bias: &mut self.dynamic_bias,
+            white_sigma_mps2: self.white_sigma_mps2,
+            white_rng: &mut self.white_rng,
+            saturation_counts: &mut self.saturation_counts,
+            last_saturations: &mut self.last_saturations,
+        };
         // Mount in place chunk-wise to keep the decimator's loop free of per-sample branches.
         let mut mounted = [[0.0; 3]; 256];
         for chunk in accel_model_mps2.chunks(mounted.len()) {
@@ -140,31 +292,7 @@ impl Accelerometer {
                 *m = mounting.apply(*a);
             }
             decimator.push_with(&mounted[..chunk.len()], |index, time_s, filtered| {
-                let bias = dynamic_bias.next_mps2();
-                let noise = if white_sigma > 0.0 {
-                    normal3(white_rng, white_sigma)
-                } else {
-                    [0.0; 3]
-                };
-                let mut clamped = [false; 3];
-                let accel_mps2 = std::array::from_fn(|axis| {
-                    let analog = filtered[axis] + offset_mps2[axis] + bias[axis] + noise[axis];
-                    let (digital, saturated) = digitiser.convert(analog);
-                    saturation_counts[axis] += u64::from(saturated);
-                    clamped[axis] = saturated;
-                    digital
-                });
-                if clamped.iter().any(|&c| c) {
-                    last_saturations.push(SaturatedSample {
-                        index,
-                        axes: clamped,
-                    });
-                }
-                out.push(SensorSample {
-                    index,
-                    time_s,
-                    accel_mps2,
-                });
+                out.push(back_end.convert(index, time_s, filtered));
             });
         }
     }
@@ -202,7 +330,10 @@ impl Accelerometer {
 
     /// Samples emitted so far (the stream index of the next one).
     pub fn samples_emitted(&self) -> u64 {
-        self.decimator.outputs_emitted()
+        match &self.anti_alias {
+            AntiAlias::Digital(d) => d.outputs_emitted(),
+            AntiAlias::InModel { next_index, .. } => *next_index,
+        }
     }
 
     /// The constant bias drawn for this run, sensor axes, m/s^2.
@@ -223,12 +354,19 @@ impl Accelerometer {
     /// Lag of slow content behind the sample instants (the anti-alias filter's DC group
     /// delay), s.
     pub fn filter_delay_s(&self) -> f64 {
-        self.decimator.delay_s()
+        match &self.anti_alias {
+            AntiAlias::Digital(d) => d.delay_s(),
+            AntiAlias::InModel { delay_s, .. } => *delay_s,
+        }
     }
 
-    /// The resampler (filter design, ratio, counts).
-    pub fn decimator(&self) -> &DecimatingLowPass {
-        &self.decimator
+    /// The digital resampler (filter design, ratio, counts); `None` when the filter is in the
+    /// model.
+    pub fn decimator(&self) -> Option<&DecimatingLowPass> {
+        match &self.anti_alias {
+            AntiAlias::Digital(d) => Some(d),
+            AntiAlias::InModel { .. } => None,
+        }
     }
 
     /// Quantisation step, m/s^2, if quantising.
@@ -239,6 +377,48 @@ impl Accelerometer {
     /// Full scale, m/s^2, if saturating.
     pub fn full_scale_mps2(&self) -> Option<f64> {
         self.digitiser.full_scale_mps2()
+    }
+}
+
+/// The stages after the anti-alias filter: offsets, noise, saturation, quantisation.
+struct BackEnd<'a> {
+    digitiser: &'a Digitiser,
+    offset_mps2: [f64; 3],
+    dynamic_bias: &'a mut GaussMarkovBias,
+    white_sigma_mps2: f64,
+    white_rng: &'a mut ChaCha8Rng,
+    saturation_counts: &'a mut [u64; 3],
+    last_saturations: &'a mut Vec<SaturatedSample>,
+}
+
+impl BackEnd<'_> {
+    #[inline]
+    fn convert(&mut self, index: u64, time_s: f64, filtered: [f64; 3]) -> SensorSample {
+        let bias = self.dynamic_bias.next_mps2();
+        let noise = if self.white_sigma_mps2 > 0.0 {
+            normal3(self.white_rng, self.white_sigma_mps2)
+        } else {
+            [0.0; 3]
+        };
+        let mut clamped = [false; 3];
+        let accel_mps2 = std::array::from_fn(|axis| {
+            let analog = filtered[axis] + self.offset_mps2[axis] + bias[axis] + noise[axis];
+            let (digital, saturated) = self.digitiser.convert(analog);
+            self.saturation_counts[axis] += u64::from(saturated);
+            clamped[axis] = saturated;
+            digital
+        });
+        if clamped.iter().any(|&c| c) {
+            self.last_saturations.push(SaturatedSample {
+                index,
+                axes: clamped,
+            });
+        }
+        SensorSample {
+            index,
+            time_s,
+            accel_mps2,
+        }
     }
 }
 

@@ -9,6 +9,7 @@ mod dynamics_invariants;
 mod dynamics_spectrum;
 mod sensor_antialias;
 mod sensor_digitise;
+mod sensor_in_model;
 mod sensor_noise;
 mod signal_indicators;
 mod signal_spectrum;

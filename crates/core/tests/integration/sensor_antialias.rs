@@ -103,10 +103,19 @@ fn a_sine_above_the_output_nyquist_is_attenuated_as_designed() {
     // Integer ratio (320 kHz -> 20 kHz): 15 kHz folds to 5 kHz.
     let config = ideal(20_000.0, 6300.0);
     let mut sensor = Accelerometer::new(&config, INTERNAL_RATE_HZ, 0).unwrap();
-    assert!(sensor.decimator().is_integer_ratio());
+    assert!(
+        sensor
+            .decimator()
+            .expect("digital filter")
+            .is_integer_ratio()
+    );
     let out = run(&mut sensor, &sine_input(64_000, 15_000.0));
     let (amplitude, _) = fit_sine(&steady_x(&out, 0.01), 5000.0);
-    let designed = sensor.decimator().filter().gain(15_000.0);
+    let designed = sensor
+        .decimator()
+        .expect("digital filter")
+        .filter()
+        .gain(15_000.0);
     assert!(designed < 0.05, "{designed}");
     assert!(
         (amplitude - designed).abs() < 1e-9,
@@ -117,10 +126,19 @@ fn a_sine_above_the_output_nyquist_is_attenuated_as_designed() {
     // interpolation adds at most (pi 20k/320k)^2/2 = 1.9 % of the filtered amplitude.
     let config = ideal(26_667.0, 6300.0);
     let mut sensor = Accelerometer::new(&config, INTERNAL_RATE_HZ, 0).unwrap();
-    assert!(!sensor.decimator().is_integer_ratio());
+    assert!(
+        !sensor
+            .decimator()
+            .expect("digital filter")
+            .is_integer_ratio()
+    );
     let out = run(&mut sensor, &sine_input(64_000, 20_000.0));
     let (amplitude, _) = fit_sine(&steady_x(&out, 0.01), 26_667.0 - 20_000.0);
-    let designed = sensor.decimator().filter().gain(20_000.0);
+    let designed = sensor
+        .decimator()
+        .expect("digital filter")
+        .filter()
+        .gain(20_000.0);
     let bound = designed * (PI * 20_000.0 / INTERNAL_RATE_HZ).powi(2) / 2.0;
     assert!(designed < 0.02, "{designed}");
     assert!(
@@ -140,7 +158,11 @@ fn a_pass_band_sine_passes_with_unit_gain_after_the_filter_delay() {
         let config = ideal(output_rate_hz, 6300.0);
         let mut sensor = Accelerometer::new(&config, INTERNAL_RATE_HZ, 0).unwrap();
         let out = run(&mut sensor, &sine_input(64_000, freq_hz));
-        let response = sensor.decimator().filter().response(freq_hz);
+        let response = sensor
+            .decimator()
+            .expect("digital filter")
+            .filter()
+            .response(freq_hz);
         if check_delay {
             assert!((response.norm() - 1.0).abs() < 1e-6);
         }

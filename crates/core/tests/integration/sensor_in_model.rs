@@ -1,0 +1,232 @@
+//! The sensors' analog anti-alias filters in the model state (docs/design/physics.md section
+//! 8.3) and the engine that samples them at each sensor's own clock (issue 10).
+//!
+//! Checked against things the filter code does not compute itself: the band-limiting filter
+//! (the same Butterworth realised with its sections in the other order), finite differences of
+//! the filtered signal for its jerk and snap, a dynamics run whose output instants are the
+//! sensor's (for the interpolated off-grid clock), and the reference integrator.
+
+use crate::dynamics_common;
+
+use dynamics_common::*;
+use gearbox_sim_core::config::GearboxConfig;
+use gearbox_sim_core::physics::{
+    DynamicsParams, DynamicsSample, GearSide, IntegratorMode, SensorFilterParams, SensorLocation,
+    SimulationParams, quintic_hermite,
+};
+use gearbox_sim_core::sensor::SensorPreset;
+use gearbox_sim_core::sim::{Block, Gearbox};
+
+fn with_sensor_filter(location: SensorLocation, cutoff_hz: f64, order: u32) -> DynamicsParams {
+    let mut dynamics = DynamicsParams::with_housing();
+    dynamics.sensor_filters = vec![SensorFilterParams {
+        location,
+        cutoff_hz,
+        order,
+    }];
+    dynamics
+}
+
+fn at(rate_hz: f64, oversampling: u32, integrator: IntegratorMode) -> SimulationParams {
+    SimulationParams {
+        sample_rate_hz: rate_hz,
+        oversampling,
+        integrator,
+        mesh_phase_s: 25e-6 / 8.0,
+        ..SimulationParams::default()
+    }
+}
+
+fn sensor_axis(samples: &[DynamicsSample], axis: usize, derivative: usize) -> Vec<f64> {
+    samples
+        .iter()
+        .map(|s| s.sensor_filtered_accel[0][axis][derivative])
+        .collect()
+}
+
+/// With the band-limiting filter's corner and order, a sensor filter at a bearing passes on
+/// exactly the band-limited housing acceleration there: the same Butterworth (sections
+/// cascaded in the other order), integrated with the model.
+#[test]
+fn sensor_filter_is_the_butterworth_of_the_band_limit() {
+    for location in [SensorLocation::DriverBearing, SensorLocation::DrivenBearing] {
+        let dynamics = with_sensor_filter(location, 5000.0, 8);
+        let samples = run(
+            &dynamics,
+            at(20_000.0, 16, IntegratorMode::Fast),
+            1.2e-3,
+            1000,
+        );
+        let index = location.housing_index().unwrap();
+        for axis in 0..2 {
+            let sensor = sensor_axis(&samples, axis, 0);
+            let band: Vec<f64> = samples
+                .iter()
+                .map(|s| s.band_limited_housing_accel_mps2[index][axis])
+                .collect();
+            let error = relative_error(&sensor, &band);
+            eprintln!("{location:?} axis {axis}: {error:e}");
+            assert!(error < 1e-6, "{location:?} axis {axis}: {error:e}");
+        }
+    }
+    // On a gear body the sensor filter is the band limit of that gear's acceleration.
+    let dynamics = with_sensor_filter(SensorLocation::DrivenGearBody, 5000.0, 8);
+    let samples = run(
+        &dynamics,
+        at(20_000.0, 16, IntegratorMode::Fast),
+        1.2e-3,
+        1000,
+    );
+    let sensor = sensor_axis(&samples, 1, 0);
+    let band: Vec<f64> = samples
+        .iter()
+        .map(|s| s.band_limited_driven_accel_mps2[1])
+        .collect();
+    assert!(relative_error(&sensor, &band) < 1e-6);
+}
+
+/// The rate and second rate the filter states give are the time derivatives of the filtered
+/// acceleration: central differences on a 320 kHz output (second order in the step) agree.
+#[test]
+fn filtered_jerk_and_snap_are_the_derivatives() {
+    let dynamics = with_sensor_filter(SensorLocation::DriverBearing, 6300.0, 4);
+    let rate = 320_000.0;
+    let samples = run(&dynamics, at(rate, 1, IntegratorMode::Fast), 1.2e-3, 8000);
+    for (derivative, name) in [(1, "jerk"), (2, "snap")] {
+        let lower = sensor_axis(&samples, 1, derivative - 1);
+        let exact = sensor_axis(&samples, 1, derivative);
+        let differences: Vec<f64> = (1..lower.len() - 1)
+            .map(|k| (lower[k + 1] - lower[k - 1]) * rate / 2.0)
+            .collect();
+        let error = relative_error(&differences, &exact[1..exact.len() - 1]);
+        eprintln!("{name}: {error:e}");
+        // Central difference error (w h)^2 / 6 at the 6.3 kHz corner: 2e-3.
+        assert!(error < 5e-3, "{name}: {error:e}");
+    }
+}
+
+fn engine_config(preset: SensorPreset, integrator: IntegratorMode) -> GearboxConfig {
+    let mut c = GearboxConfig {
+        dynamics: DynamicsParams::with_housing(),
+        ..GearboxConfig::default()
+    };
+    c.crack.depth_m = 1.2e-3;
+    c.simulation.settling_time_s = 0.05;
+    c.simulation.integrator = integrator;
+    c.sensors.driver.preset = preset;
+    c.sensors.driver.location = Some(SensorLocation::DriverBearing);
+    c.sensors.driven.enabled = true;
+    c.sensors.driven.preset = preset;
+    c.sensors.driven.location = Some(SensorLocation::DrivenBearing);
+    c.features.window_revolutions = 4;
+    c
+}
+
+fn engine_run(config: &GearboxConfig, model_samples: usize) -> Block {
+    let mut engine = Gearbox::new(config, config.constant_inputs()).unwrap();
+    let mut all = Block::default();
+    let mut block = Block::default();
+    for _ in 0..model_samples / 250 {
+        block.clear();
+        engine.advance(250, &mut block).unwrap();
+        for i in 0..2 {
+            all.sensors[i].extend_from_slice(&block.sensors[i]);
+            all.sensor_inputs[i].extend_from_slice(&block.sensor_inputs[i]);
+        }
+    }
+    all
+}
+
+/// The fast mode reproduces the reference integrator on what the sensors take, on the model's
+/// grid (ADXL1002, 20 kHz) and off it (IIS3DWB, 26.667 kHz, interpolated): within 1e-6
+/// (issue 10 item 4; bench's measure).
+#[test]
+fn sensor_inputs_fast_match_reference() {
+    for preset in [SensorPreset::Adxl1002, SensorPreset::Iis3dwb] {
+        let fast = engine_run(&engine_config(preset, IntegratorMode::Fast), 2000);
+        let reference = engine_run(&engine_config(preset, IntegratorMode::Reference), 2000);
+        for side in 0..2 {
+            assert_eq!(
+                fast.sensor_inputs[side].len(),
+                reference.sensor_inputs[side].len()
+            );
+            assert!(fast.sensor_inputs[side].len() >= 2000);
+            for axis in 0..2 {
+                let f: Vec<f64> = fast.sensor_inputs[side].iter().map(|a| a[axis]).collect();
+                let r: Vec<f64> = reference.sensor_inputs[side]
+                    .iter()
+                    .map(|a| a[axis])
+                    .collect();
+                let error = relative_error(&f, &r);
+                eprintln!("{preset:?} side {side} axis {axis}: {error:e}");
+                assert!(
+                    error <= 1e-6,
+                    "{preset:?} side {side} axis {axis}: {error:e}"
+                );
+            }
+        }
+    }
+}
+
+/// Off the model grid the sensor's samples are interpolated (quintic Hermite on a 40 kHz
+/// grid). A dynamics run whose output instants are the sensor's own (26.667 kHz, an RK4 step
+/// of 1/320 kHz as well) gives the same filtered acceleration to the interpolation error
+/// documented in `sim` (2e-5 of a line at the 6.3 kHz corner) plus the two grids' RK4 error.
+#[test]
+fn off_grid_sensor_clock_matches_direct_sampling() {
+    let config = engine_config(SensorPreset::Iis3dwb, IntegratorMode::Fast);
+    let engine = engine_run(&config, 2000);
+    let odr = 26_667.0;
+    let mut dynamics = config.dynamics.clone();
+    dynamics.sensor_filters = vec![SensorFilterParams {
+        location: SensorLocation::DriverBearing,
+        cutoff_hz: 6300.0,
+        order: 4,
+    }];
+    let direct_settings = SimulationParams {
+        sample_rate_hz: odr,
+        oversampling: 12,
+        integrator: IntegratorMode::Reference,
+        settling_time_s: 0.05,
+        ..SimulationParams::default()
+    };
+    let mut sim = config.clone();
+    sim.dynamics = dynamics;
+    sim.simulation = direct_settings;
+    let mut simulator = sim.dynamics_simulator(sim.constant_inputs()).unwrap();
+    simulator.settle().unwrap();
+    let count = engine.sensor_inputs[0].len();
+    let mut direct = vec![DynamicsSample::default(); count];
+    simulator.fill(&mut direct).unwrap();
+    for axis in 0..2 {
+        let interpolated: Vec<f64> = engine.sensor_inputs[0].iter().map(|a| a[axis]).collect();
+        let sampled = sensor_axis(&direct, axis, 0);
+        let error = relative_error(&interpolated, &sampled);
+        eprintln!("axis {axis}: {error:e}");
+        assert!(error < 1e-4, "axis {axis}: {error:e}");
+    }
+    // The interpolation itself: halfway between two grid points of a 5 kHz sine.
+    let w = std::f64::consts::TAU * 5000.0;
+    let h = 1.0 / 40_000.0;
+    let end = |t: f64| [(w * t).sin(), w * (w * t).cos(), -w * w * (w * t).sin()];
+    let mid = quintic_hermite(end(0.0), end(h), h, 0.5);
+    assert!((mid - (w * h / 2.0).sin()).abs() < (w * h).powi(6) / 46080.0 * 2.0);
+}
+
+/// The engine's sensor is fed what the filter passes on at its location: the ideal sensor
+/// (no noise, no offsets) reads the mounted filtered acceleration.
+#[test]
+fn ideal_sensor_reads_its_input() {
+    let block = engine_run(
+        &engine_config(SensorPreset::Ideal, IntegratorMode::Fast),
+        1000,
+    );
+    let side = GearSide::Driver.index();
+    assert_eq!(block.sensors[side].len(), block.sensor_inputs[side].len());
+    for (sample, input) in block.sensors[side].iter().zip(&block.sensor_inputs[side]) {
+        // Default mounting: sensor x, y, z = model x, y, z.
+        for (read, took) in sample.accel_mps2.iter().zip(input) {
+            assert!((read - took).abs() <= 1e-12 * took.abs().max(1.0));
+        }
+    }
+}
