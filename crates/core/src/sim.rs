@@ -5,7 +5,7 @@
 //!
 //! Rates. The model's own outputs come at `simulation.sample_rate_hz` (default 20 kHz). Each
 //! fitted sensor's anti-alias filter is an analog Butterworth modelled in the dynamics' state
-//! (docs/design/physics.md section 8.3), so the filtered acceleration is exact at every instant
+//! (docs/design/physics.md section 8.2), so the filtered acceleration is exact at every instant
 //! the dynamics reaches, with no fine grid. A sensor whose clock falls on the model's grid
 //! (output rate = model rate / k) takes every k-th model sample. Otherwise (the IIS3DWB's
 //! 26.667 kHz) the dynamics runs at twice the model rate (half the RK4 steps per sample: the
@@ -121,10 +121,32 @@ fn whole(value: f64) -> Option<u64> {
     ((value - rounded).abs() <= 1e-9 * value && rounded >= 1.0).then_some(rounded as u64)
 }
 
+/// What the engine's consumers read from the model samples.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum ModelOutputs {
+    /// Everything the configuration asks for (`simulate`'s CSV writes the band-limited model
+    /// kinematics when `band_limit.enabled`).
+    AsConfigured,
+    /// The ground truth only (inputs, mesh, contacts, angles; point kinematics): the
+    /// band-limiting filter states are left out whatever `band_limit.enabled` says. For the
+    /// node and dataset runs, whose measured quantities all come from the sensors (which
+    /// band-limit their inputs with their own analog filters); it saves most of the state.
+    GroundTruth,
+}
+
 impl Gearbox {
     /// Builds the engine for `config` with `schedule` as its inputs, and simulates the settling
     /// time (dropped from outputs).
     pub fn new(config: &GearboxConfig, schedule: InputSchedule) -> Result<Self, SimError> {
+        Self::with_outputs(config, schedule, ModelOutputs::AsConfigured)
+    }
+
+    /// [`Self::new`] computing only the model outputs `outputs` names.
+    pub fn with_outputs(
+        config: &GearboxConfig,
+        schedule: InputSchedule,
+        outputs: ModelOutputs,
+    ) -> Result<Self, SimError> {
         let fitted: Vec<GearSide> = [GearSide::Driver, GearSide::Driven]
             .into_iter()
             .filter(|&side| config.sensors.side(side).enabled)
@@ -157,6 +179,9 @@ impl Gearbox {
         let mut dynamics_config = config.clone();
         dynamics_config.simulation.sample_rate_hz = model_rate_hz * fine_per_model as f64;
         dynamics_config.simulation.oversampling = (oversampling / fine_per_model) as u32;
+        if outputs == ModelOutputs::GroundTruth {
+            dynamics_config.dynamics.band_limit.enabled = false;
+        }
         dynamics_config.dynamics.sensor_filters = sensors
             .iter()
             .map(|(_, side, c, _)| Accelerometer::model_filter(c, config.sensor_location(*side)))

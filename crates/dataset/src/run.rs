@@ -10,7 +10,7 @@ use gearbox_sim_core::physics::GearSide;
 use gearbox_sim_core::scenario::Scenario;
 use gearbox_sim_core::sensor::{SaturatedSample, SensorSample};
 use gearbox_sim_core::signal::FeatureSet;
-use gearbox_sim_core::sim::{Block, Gearbox};
+use gearbox_sim_core::sim::{Block, Gearbox, ModelOutputs};
 
 /// The ground truth of a run.
 #[derive(Debug, Clone, PartialEq)]
@@ -133,7 +133,8 @@ pub fn simulate_run(
             key: "scenario".into(),
             reason: e.to_string(),
         })?;
-    let mut engine = Gearbox::new(config, schedule).map_err(engine_error)?;
+    let mut engine =
+        Gearbox::with_outputs(config, schedule, ModelOutputs::GroundTruth).map_err(engine_error)?;
     let mut recorder = match recorder {
         Some(open) => Some(open(&engine)?),
         None => None,

@@ -877,7 +877,7 @@ pub static PARAMETERS: &[ParamSpec] = &[
     bool_param!(
         "housing.enabled",
         dynamics.housing.enabled,
-        "Model the housing: a rigid casing on mounts with structural modes; false ties the bearings to the ground as in the seed (default: false)"
+        "Model the housing: a rigid casing on mounts with structural modes; false ties the bearings to the ground as in the seed (default: true)"
     ),
     double_param!(
         "housing.mass_kg",
@@ -920,7 +920,7 @@ pub static PARAMETERS: &[ParamSpec] = &[
     bool_param!(
         "band_limit.enabled",
         dynamics.band_limit.enabled,
-        "Band-limited model outputs: a Butterworth low-pass integrated with the model (default: false)"
+        "Band-limited model outputs (simulate's CSV): a Butterworth low-pass integrated with the model; the sensors band-limit their inputs with their own analog filters either way (default: true)"
     ),
     double_param!(
         "band_limit.cutoff_hz",

@@ -1,4 +1,4 @@
-//! Analog Butterworth low-passes realised in the model state (docs/design/physics.md section 8.3).
+//! Analog Butterworth low-passes realised in the model state (docs/design/physics.md section 8.2).
 //!
 //! A sensor's anti-alias filter is an analog filter in front of its ADC. Here it is modelled as
 //! such: a Butterworth low-pass of order `n` (-3 dB at `w_c`) whose states join the linear

@@ -128,8 +128,7 @@ impl Default for DynamicsParams {
 }
 
 impl DynamicsParams {
-    /// The default model with the housing and the band-limited outputs on (both off by
-    /// default until the pipeline keeps real time with them).
+    /// The default model with the housing and the band-limited outputs on (as by default).
     pub fn with_housing() -> Self {
         Self {
             housing: HousingParams::modelled(),

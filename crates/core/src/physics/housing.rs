@@ -102,9 +102,7 @@ pub struct HousingMode {
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct HousingParams {
     /// Whether the housing is modelled; false ties the bearings to the ground (the seed's
-    /// model, exactly) (default: false: at the defaults the sensors need the 320 kHz grid, on
-    /// which the housing model does not yet keep real time in the node; the pipeline-speed
-    /// work turns it on by default).
+    /// model, exactly) (default: true).
     pub enabled: bool,
     /// Casing mass, kg (default: 18.5, Luo et al. 2019 MSSP 119).
     pub mass_kg: f64,
@@ -128,7 +126,7 @@ pub struct HousingParams {
 impl Default for HousingParams {
     fn default() -> Self {
         Self {
-            enabled: false,
+            enabled: true,
             mass_kg: 18.5,
             mount_stiffness_n_per_m: 2e8,
             mount_damping_n_s_per_m: 2000.0,
@@ -280,8 +278,9 @@ impl HousingParams {
 /// The band-limiting low-pass of the model's outputs (module docs).
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct BandLimitParams {
-    /// Whether band-limited outputs are computed (their filter states join the model state)
-    /// (default: false, for the same reason as [`HousingParams::enabled`]).
+    /// Whether band-limited model outputs are computed (their filter states join the model
+    /// state); the sensors band-limit their own inputs with their analog anti-alias filters
+    /// either way (default: true).
     pub enabled: bool,
     /// -3 dB cut-off of the Butterworth low-pass, Hz (default: 5000: a quarter of the default
     /// 20 kHz output rate, so that content folding onto the band from near the output rate is
@@ -294,7 +293,7 @@ pub struct BandLimitParams {
 impl Default for BandLimitParams {
     fn default() -> Self {
         Self {
-            enabled: false,
+            enabled: true,
             cutoff_hz: 5000.0,
             order: 8,
         }

@@ -16,7 +16,7 @@ use crate::ros::{RosArgs, ShutdownSignal};
 use crate::topics::{Delivery, SimulatorStatus, TopicBuilder, TopicId, sample_time_ns};
 use gearbox_sim_core::config::ValueSource;
 use gearbox_sim_core::physics::GearSide;
-use gearbox_sim_core::sim::{Block, Gearbox};
+use gearbox_sim_core::sim::{Block, Gearbox, ModelOutputs};
 
 fn param_error(name: &str, reason: String) -> NodeRunError {
     NodeRunError::Params(NodeParamError::Invalid {
@@ -96,7 +96,11 @@ pub fn run_without_dds(args: &RosArgs, options: &RunOptions) -> Result<RunSummar
     let realtime_factor = setup.node.realtime_factor;
     let pacer = Pacer::new(realtime_factor).expect("validated realtime_factor");
     let sim_time = realtime_factor != 1.0 || setup.gearbox.node.use_sim_time;
-    let mut engine = Gearbox::new(&setup.gearbox, setup.node.schedule(&setup.gearbox)?)?;
+    let mut engine = Gearbox::with_outputs(
+        &setup.gearbox,
+        setup.node.schedule(&setup.gearbox)?,
+        ModelOutputs::GroundTruth,
+    )?;
     let mut settings = setup.node.topics.clone();
     settings.node_name = node_name.clone();
     settings.publish_clock = sim_time;

@@ -32,7 +32,7 @@ use crate::topics::{
     Delivery, SimulatorStatus, TopicBuilder, TopicError, TopicMessage, sample_time_ns,
 };
 use gearbox_sim_core::physics::GearSide;
-use gearbox_sim_core::sim::{Block, Gearbox, SimError};
+use gearbox_sim_core::sim::{Block, Gearbox, ModelOutputs, SimError};
 
 /// Errors that stop the node.
 #[derive(Debug, thiserror::Error)]
@@ -292,7 +292,11 @@ pub fn run(args: &RosArgs, options: &RunOptions) -> Result<RunSummary, NodeRunEr
     let realtime_factor = setup.node.realtime_factor;
     let pacer = Pacer::new(realtime_factor).expect("validated realtime_factor");
     let sim_time = realtime_factor != 1.0 || setup.gearbox.node.use_sim_time;
-    let engine = Gearbox::new(&setup.gearbox, setup.node.schedule(&setup.gearbox)?)?;
+    let engine = Gearbox::with_outputs(
+        &setup.gearbox,
+        setup.node.schedule(&setup.gearbox)?,
+        ModelOutputs::GroundTruth,
+    )?;
     let mut settings = setup.node.topics.clone();
     settings.node_name = node.name().to_string();
     settings.publish_clock = sim_time;
