@@ -9,12 +9,15 @@
 //! RK4 with a step four times smaller (its own discretisation error). Also the time to apply a
 //! crack change in fast mode (crack tables + rebuilding the maps of the cracked samples).
 //!
-//! Two more fast-mode rows time the same case without the housing (`fast_no_housing`: bearings
-//! to the ground, band-limiting on) and as the seed's model (`fast_seed_model`: no housing, no
-//! band-limiting filter states), so the cost of the housing shows in one run. With the housing
-//! the error is measured on the signal a driver-bearing sensor takes (the housing's
-//! band-limited y acceleration); `fast_point_error` is the same on the point-sampled housing y
-//! acceleration.
+//! Two more fast-mode rows time the model the node and dataset runs build (`fast_node_model`:
+//! the housing without the band-limit states, `sim::ModelOutputs::GroundTruth`) and the seed's
+//! model (`fast_seed_model`: no housing, no band-limiting filter states), so the cost of each
+//! part shows in one run. The error is measured on the signal a driver-bearing sensor takes
+//! (the housing's band-limited y acceleration; point-sampled for the node model);
+//! `fast_point_error` is the configured model's on the point-sampled housing y acceleration.
+//!
+//! Stages: then the pipeline users run, each as a real-time factor and its ratio to `fast`
+//! and to the bare fast mode of the same model ([`super::bench_stages`]).
 
 use std::io::Write;
 use std::time::Instant;
@@ -54,6 +57,10 @@ pub struct BenchArgs {
     /// Runs per mode (medians are reported).
     #[arg(long, value_name = "N", default_value_t = 3)]
     repeats: u32,
+    /// Simulated seconds per timed run of each pipeline stage (the stages time runs of this
+    /// length and of twice it and take the difference, so set-up and settling cancel).
+    #[arg(long, value_name = "T", default_value_t = 10.0)]
+    stage_duration_s: f64,
 }
 
 /// Errors of the bench command.
@@ -78,12 +85,23 @@ pub enum BenchCommandError {
     /// Writing failed.
     #[error("writing the output")]
     Io(#[from] std::io::Error),
+    /// A pipeline stage failed.
+    #[error("stage {stage}: {reason}")]
+    Stage {
+        /// The stage.
+        stage: &'static str,
+        /// What failed.
+        reason: String,
+    },
 }
 
 /// Everything but a failed write is the user's to fix.
 impl CommandError for BenchCommandError {
     fn kind(&self) -> ErrorKind {
-        usage_if(!matches!(self, BenchCommandError::Io(_)))
+        usage_if(!matches!(
+            self,
+            BenchCommandError::Io(_) | BenchCommandError::Stage { .. }
+        ))
     }
 }
 
@@ -121,6 +139,25 @@ pub struct BenchReport {
     pub fast_point_error: f64,
     /// Bytes of the fast mode's transition maps (housing and band-limiting as configured).
     pub table_bytes: usize,
+    /// The pipeline's stages, each as a real-time factor and its ratio to `fast` (module docs).
+    pub stages: Vec<StageResult>,
+}
+
+/// One stage of the pipeline (module docs, "Stages").
+#[derive(Debug, Clone, serde::Serialize)]
+pub struct StageResult {
+    /// Its name.
+    pub stage: &'static str,
+    /// What runs.
+    pub what: &'static str,
+    /// Simulated seconds per wall-clock second in steady state (median); for `features`, per
+    /// channel.
+    pub realtime_factor: f64,
+    /// `realtime_factor` over the bare fast mode's (`fast` in `modes`), measured in this run.
+    pub ratio_to_fast: f64,
+    /// `realtime_factor` over the bare fast mode of the same model (`fast`, or
+    /// `fast_node_model` for the stages that build the node's model).
+    pub ratio_to_same_model: f64,
 }
 
 fn median(mut values: Vec<f64>) -> f64 {
@@ -203,6 +240,7 @@ pub fn measure(args: &BenchArgs) -> Result<BenchReport, BenchCommandError> {
     for (flag, value) in [
         ("--fast-duration-s", args.fast_duration_s),
         ("--reference-duration-s", args.reference_duration_s),
+        ("--stage-duration-s", args.stage_duration_s),
     ] {
         if !(value.is_finite() && value > 0.0 && value <= 1e4) {
             return Err(BenchCommandError::Flag {
@@ -225,21 +263,17 @@ pub fn measure(args: &BenchArgs) -> Result<BenchReport, BenchCommandError> {
         one_second,
         false,
     )?;
-    // The configured model is "fast"/"reference"; the housing and the band-limited outputs
-    // (off by default) are measured beside it, each against its own reference run.
-    let mut housing_cfg = fast_cfg.clone();
-    housing_cfg.dynamics.housing.enabled = true;
-    housing_cfg.dynamics.band_limit.enabled = true;
-    let mut band_limited = fast_cfg.clone();
-    band_limited.dynamics.housing = HousingParams::disabled();
-    band_limited.dynamics.band_limit.enabled = true;
+    // The configured model is "fast"/"reference"; beside it the model the node and dataset
+    // runs build (no band-limit states) and the seed's (no housing, no band limit), each
+    // against its own reference run.
+    let mut node_model = fast_cfg.clone();
+    node_model.dynamics.band_limit.enabled = false;
+    let mut seed_model = fast_cfg.clone();
+    seed_model.dynamics.housing = HousingParams::disabled();
+    seed_model.dynamics.band_limit.enabled = false;
     let fast_point_error = relative_error(
-        &accel_y(&housing_cfg, one_second, true)?,
-        &accel_y(
-            &with_mode(&housing_cfg, IntegratorMode::Reference, m),
-            one_second,
-            true,
-        )?,
+        &accel_y(&fast_cfg, one_second, true)?,
+        &accel_y(&reference_cfg, one_second, true)?,
     );
     let compare = |cfg: &GearboxConfig| -> Result<f64, PhysicsError> {
         Ok(relative_error(
@@ -251,8 +285,8 @@ pub fn measure(args: &BenchArgs) -> Result<BenchReport, BenchCommandError> {
             )?,
         ))
     };
-    let housing_error = compare(&housing_cfg)?;
-    let band_limited_error = compare(&band_limited)?;
+    let node_model_error = compare(&node_model)?;
+    let seed_model_error = compare(&seed_model)?;
     let mut modes = Vec::new();
     for (name, cfg, duration, error, against) in [
         (
@@ -263,17 +297,17 @@ pub fn measure(args: &BenchArgs) -> Result<BenchReport, BenchCommandError> {
             "reference",
         ),
         (
-            "fast_housing",
-            &housing_cfg,
+            "fast_node_model",
+            &node_model,
             args.fast_duration_s,
-            housing_error,
+            node_model_error,
             "reference",
         ),
         (
-            "fast_band_limited",
-            &band_limited,
+            "fast_seed_model",
+            &seed_model,
             args.fast_duration_s,
-            band_limited_error,
+            seed_model_error,
             "reference",
         ),
         (
@@ -316,6 +350,13 @@ pub fn measure(args: &BenchArgs) -> Result<BenchReport, BenchCommandError> {
         times.push(start.elapsed().as_secs_f64());
     }
     let crack_change_maps = (sim.stats().maps_rebuilt - before) / changes;
+    let stages = super::bench_stages::measure(
+        &config,
+        args.stage_duration_s,
+        repeats,
+        [modes[0].realtime_factor, modes[1].realtime_factor],
+        args.config.params_file.as_deref(),
+    )?;
     Ok(BenchReport {
         modes,
         crack_change_s: median(times),
@@ -325,6 +366,7 @@ pub fn measure(args: &BenchArgs) -> Result<BenchReport, BenchCommandError> {
         crack_depth_m: config.crack.depth_m,
         fast_point_error,
         table_bytes,
+        stages,
     })
 }
 
@@ -368,6 +410,22 @@ pub fn run(args: &BenchArgs, out: &mut dyn Write) -> Result<(), BenchCommandErro
                 report.fast_point_error,
                 report.table_bytes as f64 / 1e6
             )?;
+            writeln!(
+                out,
+                "\n{:<22} {:>16} {:>13} {:>13}  what",
+                "stage", "realtime factor", "of fast", "same model"
+            )?;
+            for stage in &report.stages {
+                writeln!(
+                    out,
+                    "{:<22} {:>16.1} {:>12.1}% {:>12.1}%  {}",
+                    stage.stage,
+                    stage.realtime_factor,
+                    100.0 * stage.ratio_to_fast,
+                    100.0 * stage.ratio_to_same_model,
+                    stage.what
+                )?;
+            }
         }
     }
     Ok(())

@@ -3,6 +3,7 @@
 
 pub mod bag;
 pub mod bench;
+mod bench_stages;
 pub mod dataset;
 pub mod error;
 pub mod features;

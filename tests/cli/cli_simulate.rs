@@ -158,6 +158,8 @@ fn bench_prints_one_json_entry_per_mode() {
             "0.01",
             "--repeats",
             "1",
+            "--stage-duration-s",
+            "0.3",
         ])
         .output()
         .expect("runs");
@@ -167,6 +169,32 @@ fn bench_prints_one_json_entry_per_mode() {
         String::from_utf8_lossy(&out.stderr)
     );
     let doc: serde_json::Value = serde_json::from_slice(&out.stdout).expect("json");
+    let stages: Vec<&str> = doc["stages"]
+        .as_array()
+        .expect("stages")
+        .iter()
+        .map(|s| {
+            let rtf = s["realtime_factor"].as_f64().expect("rtf");
+            let ratio = s["ratio_to_fast"].as_f64().expect("ratio");
+            assert!(rtf > 0.0 && ratio > 0.0, "{s}");
+            assert!(s["ratio_to_same_model"].as_f64().expect("same") > 0.0);
+            s["stage"].as_str().expect("name")
+        })
+        .collect();
+    assert_eq!(
+        stages,
+        [
+            "engine",
+            "engine_node_model",
+            "engine_own_clock",
+            "features",
+            "csv",
+            "bag",
+            "dataset_run",
+            "non_whole_speed",
+            "speed_ramp"
+        ]
+    );
     let modes = doc["modes"].as_array().expect("modes");
     let names: Vec<&str> = modes
         .iter()
@@ -174,7 +202,7 @@ fn bench_prints_one_json_entry_per_mode() {
         .collect();
     assert_eq!(
         names,
-        ["fast", "fast_housing", "fast_band_limited", "reference"]
+        ["fast", "fast_node_model", "fast_seed_model", "reference"]
     );
     for m in modes {
         assert!(m["realtime_factor"].as_f64().expect("rtf") > 0.0);
@@ -205,7 +233,7 @@ fn stderr_reports_saturated_samples_per_sensor_and_axis_and_warns_when_any() {
     assert!(out.status.success(), "{stderr}");
     let summary = stderr
         .lines()
-        .find(|l| l.starts_with("gearbox_sim: sensor driver (iis3dwb at driver_gear_body, +-16 g)"))
+        .find(|l| l.starts_with("gearbox_sim: sensor driver (iis3dwb at driver_bearing, +-16 g)"))
         .unwrap_or_else(|| panic!("no summary line: {stderr}"));
     // "...: N samples; saturated: x n (p %), y n (p %), z n (p %)"
     let samples: u64 = summary
@@ -237,7 +265,7 @@ fn stderr_reports_saturated_samples_per_sensor_and_axis_and_warns_when_any() {
     assert!(out.status.success(), "{stderr}");
     assert!(
         stderr.contains(
-            "gearbox_sim: sensor driver (ideal at driver_gear_body, no range): 400 samples; saturated: x 0 (0.000 %), y 0 (0.000 %), z 0 (0.000 %)"
+            "gearbox_sim: sensor driver (ideal at driver_bearing, no range): 400 samples; saturated: x 0 (0.000 %), y 0 (0.000 %), z 0 (0.000 %)"
         ),
         "{stderr}"
     );

@@ -105,7 +105,7 @@ def test_features_table_columns_rows_and_labels(dataset):
         # The ideal sensor has no range: it never clips.
         assert r["saturated_samples_y"] == 0 and r["driver_saturated_samples_y"] == 0
     for r in rows:
-        assert r["driver_location"] == "driver_gear_body" and r["driven_location"] == "none"
+        assert r["driver_location"] == "driver_bearing" and r["driven_location"] == "none"
         # A window's clipped samples are part of its run's.
         assert r["saturated_samples_y"] <= r["driver_saturated_samples_y"]
         assert r["saturated_samples_y"] <= r["sample_count"]

@@ -117,29 +117,32 @@ fn invalid(field: &'static str, value: impl ToString, reason: impl Into<String>)
 
 /// Thresholds that set the level of the `"<node>: gear mesh"` status: WARN when an indicator
 /// reaches its `*_warn` value, ERROR at its `*_error` value (levels of REP-107). Defaults are
-/// set for the seed's gearbox with the default sensor, where this model gives (measured, 60 N m,
-/// 2000 rpm) FM4 1.73 / NA4 1.75 healthy, 2.38 / 2.71 at 1.2 mm and 9.3 / 11.0 at 2.5 mm: a
-/// crack of about 1 mm turns the status WARN, one of about 2 mm ERROR. (FM4 is lower than a
-/// Gaussian's 3 because the model's difference signal is deterministic, without run noise.)
+/// set for the seed's gearbox with the default sensor on the housing at the driver bearing,
+/// where this model gives (measured with `simulate --duration-s 6 --sensor adxl1002
+/// --crack-depth-m D --out F` and `features --input F`, 60 N m, 2000 rpm; window-to-window
+/// spread below 0.01) FM4 2.76 / NA4 2.94 healthy, 2.80 / 3.01 at 0.5 mm, 4.32 / 4.36 at 1 mm,
+/// 9.9 / 9.5 at 1.5 mm and 15.8 / 15.5 at 2 mm: a crack of about 1 mm turns the status WARN,
+/// one of about 1.7 mm ERROR. Healthy runs stay below 4: 2.55-2.77 at 1000-2500 rpm and
+/// 40-120 N m with either preset, except the IIS3DWB at 2500 rpm and 120 N m (3.8).
 #[derive(Debug, Clone, PartialEq)]
 pub struct DiagnosticThresholds {
-    /// FM4 (kurtosis of the difference signal) for WARN (default: 2.2).
+    /// FM4 (kurtosis of the difference signal) for WARN (default: 4.0).
     pub fm4_warn: f64,
-    /// FM4 for ERROR (default: 4.0).
+    /// FM4 for ERROR (default: 12.0).
     pub fm4_error: f64,
-    /// NA4 for WARN (default: 2.5).
+    /// NA4 for WARN (default: 4.0).
     pub na4_warn: f64,
-    /// NA4 for ERROR (default: 5.0).
+    /// NA4 for ERROR (default: 12.0).
     pub na4_error: f64,
 }
 
 impl Default for DiagnosticThresholds {
     fn default() -> Self {
         Self {
-            fm4_warn: 2.2,
-            fm4_error: 4.0,
-            na4_warn: 2.5,
-            na4_error: 5.0,
+            fm4_warn: 4.0,
+            fm4_error: 12.0,
+            na4_warn: 4.0,
+            na4_error: 12.0,
         }
     }
 }

@@ -1405,12 +1405,7 @@ mod tests {
         let mut config = GearboxConfig::default();
         let get = |c: &GearboxConfig, name: &str| param_spec(name).unwrap().get(c);
         let text = |s: &str| ParamValue::String(s.into());
-        // The housing is off by default: the sensors sit on the gear bodies.
-        assert_eq!(
-            get(&config, "sensor.driver.location"),
-            text("driver_gear_body")
-        );
-        config.dynamics.housing.enabled = true;
+        // The housing is on by default: the sensors sit on it at the bearings.
         assert_eq!(
             get(&config, "sensor.driver.location"),
             text("driver_bearing")

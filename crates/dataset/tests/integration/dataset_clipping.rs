@@ -69,7 +69,7 @@ fn windows_and_runs_count_their_clamped_samples_per_axis() {
     let runs = runs();
     let noisy = &runs[0];
     assert_eq!(noisy.labels.driver_sensor, "iis3dwb");
-    assert_eq!(noisy.labels.driver_location, "driver_gear_body");
+    assert_eq!(noisy.labels.driver_location, "driver_bearing");
     assert_eq!(noisy.labels.driven_location, "none");
     let fs = 16.0 * STANDARD_GRAVITY_MPS2;
     let lsb = 2.0 * fs / 65_536.0;

@@ -447,8 +447,8 @@ fn simulator_status_reports_clipping_per_sensor_and_axis() {
     let mut previous = [0u64; 3];
     for (k, status) in statuses.iter().enumerate() {
         let t_ns = k as i64 * 1_000_000_000;
-        assert_eq!(status_value(status, "driver location"), "driver_gear_body");
-        assert_eq!(status_value(status, "driven location"), "driven_gear_body");
+        assert_eq!(status_value(status, "driver location"), "driver_bearing");
+        assert_eq!(status_value(status, "driven location"), "driven_bearing");
         assert_eq!(status_value(status, "driver full_scale_g"), "16");
         assert_eq!(status_value(status, "driven full_scale_g"), "none");
         for (axis, name) in ["x", "y", "z"].iter().enumerate() {

@@ -1,0 +1,333 @@
+//! The pipeline stages of `gearbox_sim bench` (issue 10): what users run, each timed as a
+//! real-time factor and set against the bare fast mode of the same model measured in the same
+//! run (the ratios are what the targets are stated in; absolute times on shared machines are
+//! noisy).
+//!
+//! - `engine`: the engine with both sensors fitted (the configured presets, both sides) and
+//!   the features on, every model output as configured (band-limited ones included).
+//! - `engine_node_model`: the same as the node and dataset runs build it (no band-limit states:
+//!   `ModelOutputs::GroundTruth`); its same-model ratio is to `fast_node_model`.
+//! - `engine_own_clock`: as `engine_node_model` with both sensors IIS3DWB (26.667 kHz, off the
+//!   model grid: interpolated on a 40 kHz dynamics grid).
+//! - `features`: one feature extractor alone (default window) on a 20 kHz signal, per channel.
+//! - `csv`, `bag`: `gearbox_sim simulate --out FILE` / `--bag DIR` with the driver sensor,
+//!   in-process; `dataset_run`: `gearbox_sim dataset` of one run on one worker. These time runs
+//!   of T and 2T simulated seconds and take `T / (wall(2T) - wall(T))`, so set-up, settling
+//!   and file finishing cancel.
+//! - `non_whole_speed`: the dynamics at 2001 rpm (a period is not a whole number of samples);
+//!   `speed_ramp`: the dynamics during a 1500 -> 2500 rpm run-up.
+//!
+//! The node itself (DDS, real time) is measured by `benches/node.sh` (it must run in a private
+//! network namespace).
+
+use std::path::Path;
+use std::time::Instant;
+
+use clap::Parser;
+
+use super::bench::{BenchCommandError, StageResult};
+use super::{Cli, Command};
+use gearbox_sim_core::config::GearboxConfig;
+use gearbox_sim_core::physics::{DynamicsSample, InputSchedule, Profile};
+use gearbox_sim_core::sensor::SensorPreset;
+use gearbox_sim_core::signal::{FeatureConfig, FeatureExtractor};
+use gearbox_sim_core::sim::{Block, Gearbox, ModelOutputs};
+
+fn median(mut values: Vec<f64>) -> f64 {
+    values.sort_by(f64::total_cmp);
+    values[values.len() / 2]
+}
+
+fn stage_error(stage: &'static str) -> impl Fn(String) -> BenchCommandError {
+    move |reason| BenchCommandError::Stage { stage, reason }
+}
+
+/// Real-time factor of `model_seconds` of the engine in steady state (after settling).
+fn engine_factor(
+    config: &GearboxConfig,
+    outputs: ModelOutputs,
+    model_seconds: f64,
+) -> Result<f64, String> {
+    let mut engine = Gearbox::with_outputs(config, config.constant_inputs(), outputs)
+        .map_err(|e| e.to_string())?;
+    let batch = (0.01 * engine.model_rate_hz()).round() as usize;
+    let blocks = (model_seconds / 0.01).round() as usize;
+    let mut block = Block::default();
+    let start = Instant::now();
+    for _ in 0..blocks {
+        block.clear();
+        engine
+            .advance(batch, &mut block)
+            .map_err(|e| e.to_string())?;
+    }
+    std::hint::black_box(&block);
+    Ok(blocks as f64 * 0.01 / start.elapsed().as_secs_f64())
+}
+
+/// Real-time factor of the dynamics alone under `schedule`.
+fn dynamics_factor(
+    config: &GearboxConfig,
+    schedule: InputSchedule,
+    model_seconds: f64,
+) -> Result<f64, String> {
+    let mut sim = config
+        .dynamics_simulator(schedule)
+        .map_err(|e| e.to_string())?;
+    sim.settle().map_err(|e| e.to_string())?;
+    let fs = config.simulation.sample_rate_hz;
+    let mut buffer = vec![DynamicsSample::default(); (0.01 * fs).round() as usize];
+    let blocks = (model_seconds / 0.01).round() as usize;
+    let start = Instant::now();
+    for _ in 0..blocks {
+        sim.fill(&mut buffer).map_err(|e| e.to_string())?;
+    }
+    std::hint::black_box(&buffer);
+    Ok(blocks as f64 * 0.01 / start.elapsed().as_secs_f64())
+}
+
+/// Real-time factor of one feature extractor (default window) fed a 20 kHz signal.
+fn features_factor(config: &GearboxConfig, model_seconds: f64) -> Result<f64, String> {
+    let rate = 20_000.0;
+    let teeth = config.gears.teeth(config.crack.gear);
+    let shaft_hz = config.operating.mesh_frequency_hz(&config.gears) / f64::from(teeth);
+    let feature_config = FeatureConfig {
+        sample_rate_hz: rate,
+        tracked_gear_teeth: teeth,
+        other_gear_teeth: config.gears.teeth(match config.crack.gear {
+            gearbox_sim_core::physics::GearSide::Driver => {
+                gearbox_sim_core::physics::GearSide::Driven
+            }
+            gearbox_sim_core::physics::GearSide::Driven => {
+                gearbox_sim_core::physics::GearSide::Driver
+            }
+        }),
+        nominal_tracked_shaft_frequency_hz: shaft_hz,
+        window_revolutions: config.features.window_revolutions,
+        ..FeatureConfig::default()
+    };
+    let mut extractor = FeatureExtractor::new(feature_config, 0.0).map_err(|e| e.to_string())?;
+    let n = (model_seconds * rate).round() as usize;
+    let mesh_hz = shaft_hz * f64::from(teeth);
+    // A mesh line with shaft-rate modulation and a deterministic broadband part.
+    let signal: Vec<f64> = (0..n)
+        .map(|i| {
+            let t = i as f64 / rate;
+            let phase = std::f64::consts::TAU * mesh_hz * t;
+            (1.0 + 0.2 * (std::f64::consts::TAU * shaft_hz * t).sin()) * phase.sin()
+                + 0.3 * ((i as f64 * 0.618_034).fract() - 0.5)
+        })
+        .collect();
+    let angles: Vec<f64> = (0..n)
+        .map(|i| std::f64::consts::TAU * shaft_hz * i as f64 / rate)
+        .collect();
+    let mut windows = 0usize;
+    let start = Instant::now();
+    for (chunk, angle_chunk) in signal.chunks(200).zip(angles.chunks(200)) {
+        extractor
+            .push_with(chunk, angle_chunk, |_| windows += 1)
+            .map_err(|e| e.to_string())?;
+    }
+    let wall = start.elapsed().as_secs_f64();
+    if windows == 0 {
+        return Err(format!(
+            "{model_seconds} s hold no feature window; give a longer --stage-duration-s"
+        ));
+    }
+    Ok(model_seconds / wall)
+}
+
+/// Wall time of one in-process command line (output discarded).
+fn command_wall_s(argv: &[String]) -> Result<f64, String> {
+    let cli = Cli::try_parse_from(argv).map_err(|e| e.to_string())?;
+    let ros = gearbox_sim_ros::ros::RosArgs::default();
+    let start = Instant::now();
+    match &cli.command {
+        Some(Command::Simulate(args)) => {
+            super::simulate::run(args, &mut std::io::sink()).map_err(|e| e.to_string())?
+        }
+        Some(Command::Dataset(args)) => {
+            super::dataset::run(args, &mut std::io::sink()).map_err(|e| e.to_string())?
+        }
+        _ => super::run(&cli, &ros, &mut std::io::sink()).map_err(|e| e.to_string())?,
+    }
+    Ok(start.elapsed().as_secs_f64())
+}
+
+/// Steady-state real-time factor of a command whose simulated length is `argv_for(T)`'s.
+fn command_factor(
+    model_seconds: f64,
+    repeats: u32,
+    mut argv_for: impl FnMut(f64, usize) -> Result<Vec<String>, String>,
+) -> Result<f64, String> {
+    let mut factors = Vec::new();
+    for run in 0..repeats as usize {
+        let short = command_wall_s(&argv_for(model_seconds, 2 * run)?)?;
+        let long = command_wall_s(&argv_for(2.0 * model_seconds, 2 * run + 1)?)?;
+        factors.push(model_seconds / (long - short).max(1e-9));
+    }
+    Ok(median(factors))
+}
+
+fn base_argv(command: &str, params_file: Option<&Path>) -> Vec<String> {
+    let mut argv = vec!["gearbox_sim".to_string(), command.to_string()];
+    if let Some(file) = params_file {
+        argv.push("--params-file".into());
+        argv.push(file.display().to_string());
+    }
+    argv
+}
+
+/// Measures every stage.
+pub fn measure(
+    config: &GearboxConfig,
+    model_seconds: f64,
+    repeats: u32,
+    fast_factors: [f64; 2],
+    params_file: Option<&Path>,
+) -> Result<Vec<StageResult>, BenchCommandError> {
+    let dir = tempfile::tempdir().map_err(BenchCommandError::Io)?;
+    let mut both = config.clone();
+    both.sensors.driver.enabled = true;
+    both.sensors.driven.enabled = true;
+    let mut own_clock = both.clone();
+    own_clock.sensors.driver.preset = SensorPreset::Iis3dwb;
+    own_clock.sensors.driven.preset = SensorPreset::Iis3dwb;
+    let torque = config.operating.load_torque_nm;
+    let depth = config.crack.depth_m;
+    let speed = config.operating.driver_speed_rpm;
+    let ramp = InputSchedule {
+        driver_speed_rpm: Profile::ramp(0.0, 2.0 * model_seconds, 1500.0, 2500.0),
+        ..InputSchedule::constant(torque, depth, speed)
+    };
+    let repeat = |f: &mut dyn FnMut() -> Result<f64, String>| -> Result<f64, String> {
+        let mut values = Vec::new();
+        for _ in 0..repeats {
+            values.push(f()?);
+        }
+        Ok(median(values))
+    };
+    let sensor = config.sensors.driver.preset.name().to_string();
+    let csv_path = dir.path().join("bench.csv");
+    let spec_path = dir.path().join("spec.yaml");
+    let mut stages: Vec<(&'static str, &'static str, f64)> = Vec::new();
+    let mut add = |stage: &'static str, what: &'static str, factor: Result<f64, String>| {
+        factor
+            .map(|f| stages.push((stage, what, f)))
+            .map_err(stage_error(stage))
+    };
+    add(
+        "engine",
+        "both sensors + features, every model output as configured",
+        repeat(&mut || engine_factor(&both, ModelOutputs::AsConfigured, model_seconds)),
+    )?;
+    add(
+        "engine_node_model",
+        "both sensors + features, the model the node and datasets build",
+        repeat(&mut || engine_factor(&both, ModelOutputs::GroundTruth, model_seconds)),
+    )?;
+    add(
+        "engine_own_clock",
+        "as engine_node_model with two IIS3DWB at 26.667 kHz",
+        repeat(&mut || engine_factor(&own_clock, ModelOutputs::GroundTruth, model_seconds)),
+    )?;
+    add(
+        "features",
+        "one feature extractor, default window, per channel",
+        repeat(&mut || features_factor(config, model_seconds.max(2.0))),
+    )?;
+    add(
+        "csv",
+        "simulate --out FILE.csv --sensor (configured preset)",
+        command_factor(model_seconds, repeats, |t, _| {
+            let mut argv = base_argv("simulate", params_file);
+            argv.extend(
+                [
+                    "--duration-s",
+                    &t.to_string(),
+                    "--sensor",
+                    &sensor,
+                    "--out",
+                    &csv_path.display().to_string(),
+                ]
+                .map(String::from),
+            );
+            Ok(argv)
+        }),
+    )?;
+    add(
+        "bag",
+        "simulate --bag DIR --sensor (configured preset)",
+        command_factor(model_seconds, repeats, |t, run| {
+            let mut argv = base_argv("simulate", params_file);
+            let bag = dir.path().join(format!("bag{run}"));
+            argv.extend(
+                [
+                    "--duration-s",
+                    &t.to_string(),
+                    "--sensor",
+                    &sensor,
+                    "--bag",
+                    &bag.display().to_string(),
+                ]
+                .map(String::from),
+            );
+            Ok(argv)
+        }),
+    )?;
+    add(
+        "dataset_run",
+        "dataset: one run at the defaults (tables, raw windows), one worker",
+        command_factor(model_seconds, repeats, |t, run| {
+            let spec = format!(
+                "name: bench\nseed: 1\nduration_s: {t}\nraw_windows: true\nbags: false\n\
+                 groups:\n  - label: one\n    repeats: 1\n    grid:\n      crack_depth_m: [{depth}]\n"
+            );
+            std::fs::write(&spec_path, spec).map_err(|e| e.to_string())?;
+            let out = dir.path().join(format!("dataset{run}"));
+            Ok([
+                "gearbox_sim",
+                "dataset",
+                "--spec",
+                &spec_path.display().to_string(),
+                "--out",
+                &out.display().to_string(),
+                "--jobs",
+                "1",
+            ]
+            .map(String::from)
+            .to_vec())
+        }),
+    )?;
+    add(
+        "non_whole_speed",
+        "dynamics at 2001 rpm (no whole number of samples per revolution)",
+        repeat(&mut || {
+            dynamics_factor(
+                config,
+                InputSchedule::constant(torque, depth, 2001.0),
+                model_seconds,
+            )
+        }),
+    )?;
+    add(
+        "speed_ramp",
+        "dynamics during a 1500 -> 2500 rpm run-up",
+        repeat(&mut || dynamics_factor(config, ramp.clone(), model_seconds)),
+    )?;
+    Ok(stages
+        .into_iter()
+        .map(|(stage, what, realtime_factor)| {
+            let node_model = matches!(
+                stage,
+                "engine_node_model" | "engine_own_clock" | "dataset_run"
+            );
+            StageResult {
+                stage,
+                what,
+                realtime_factor,
+                ratio_to_fast: realtime_factor / fast_factors[0],
+                ratio_to_same_model: realtime_factor / fast_factors[usize::from(node_model)],
+            }
+        })
+        .collect())
+}
