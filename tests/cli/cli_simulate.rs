@@ -274,3 +274,50 @@ fn stderr_reports_saturated_samples_per_sensor_and_axis_and_warns_when_any() {
     let out = simulate(&[]);
     assert!(!String::from_utf8_lossy(&out.stderr).contains("sensor"));
 }
+
+/// Issue 9 item 4: with every preset at its datasheet range, sensors on the housing at both
+/// bearings, fewer than 0.1 % of the samples clip at the seed's operating point (60 N m,
+/// 2000 rpm) and at twice its torque and 1.25 times its speed.
+#[test]
+fn no_preset_clips_at_the_defaults_nor_at_twice_the_torque_and_more_speed() {
+    let dir = tempfile::tempdir().unwrap();
+    for preset in ["iis3dwb", "adxl1002"] {
+        let params = dir.path().join(format!("{preset}.yaml"));
+        std::fs::write(
+            &params,
+            format!(
+                "/**:\n  ros__parameters:\n    sensor.driven.enabled: true\n    sensor.driven.preset: {preset}\n"
+            ),
+        )
+        .unwrap();
+        for (torque, speed) in [("60", "2000"), ("120", "2500")] {
+            let out = gearbox_sim()
+                .args(["simulate", "--duration-s", "0.2", "--settling-s", "0.05"])
+                .args(["--sensor", preset, "--load-torque-nm", torque])
+                .args(["--driver-speed-rpm", speed, "--params-file"])
+                .arg(&params)
+                .output()
+                .expect("runs");
+            let stderr = String::from_utf8_lossy(&out.stderr);
+            assert!(out.status.success(), "{stderr}");
+            let summaries: Vec<&str> = stderr
+                .lines()
+                .filter(|l| l.starts_with("gearbox_sim: sensor "))
+                .collect();
+            assert_eq!(summaries.len(), 2, "{stderr}");
+            for line in summaries {
+                // "...: N samples; saturated: x n (p %), y n (p %), z n (p %)"
+                let percentages: Vec<f64> = line
+                    .split('(')
+                    .skip(2)
+                    .map(|part| part.split(' ').next().unwrap().parse().unwrap())
+                    .collect();
+                assert_eq!(percentages.len(), 3, "{line}");
+                assert!(
+                    percentages.iter().all(|&p| p < 0.1),
+                    "{preset} at {torque} N m, {speed} rpm: {line}"
+                );
+            }
+        }
+    }
+}

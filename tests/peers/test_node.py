@@ -182,7 +182,7 @@ def test_every_topic_arrives_decoded_at_its_rate(spawn, node_binary, domain_id):
     assert abs(f.mesh_frequency_hz - 1000.0) < 1.0
     assert len(f.mesh_harmonic_amplitudes_mps2) == f.mesh_harmonic_count == 3
     assert len(f.sideband_amplitudes_tracked_mps2) == 2 * f.sideband_order_count * 3
-    assert 2.0 < f.fm4 < 4.0, f.fm4  # healthy on the housing: 2.76 (crates/ros/src/topics.rs)
+    assert 1.5 < f.fm4 < 3.2, f.fm4  # healthy on the housing: 2.18 (crates/ros/src/topics.rs)
     end_ns = round((f.window_start_s + f.window_duration_s) * 1e9)
     # Same time base as the IMU: epoch + index / rate for both.
     assert (nanos(f.header.stamp) - end_ns - nanos(imu[0].header.stamp)) % 200_000 == 0
@@ -224,8 +224,8 @@ def test_input_topics_change_ground_truth_and_features(spawn, node_binary, domai
     start_node(spawn, node_binary, domain_id)
     first(truth)
     healthy = wait_until(lambda: take(features), 5.0)
-    # Healthy on the housing: FM4 2.76, below the WARN threshold 4 (crates/ros/src/topics.rs).
-    assert healthy and healthy[-1].fm4 < 4.0
+    # Healthy on the housing: FM4 2.18, below the WARN threshold 3.2 (crates/ros/src/topics.rs).
+    assert healthy and healthy[-1].fm4 < 3.2
 
     def arrived(depth, load):
         return [s for s in take(truth) if s.crack_depth_m == depth and s.load_torque_nm == load]

@@ -120,29 +120,30 @@ fn invalid(field: &'static str, value: impl ToString, reason: impl Into<String>)
 /// set for the seed's gearbox with the default sensor on the housing at the driver bearing,
 /// where this model gives (measured with `simulate --duration-s 6 --sensor adxl1002
 /// --crack-depth-m D --out F` and `features --input F`, 60 N m, 2000 rpm; window-to-window
-/// spread below 0.01) FM4 2.76 / NA4 2.94 healthy, 2.80 / 3.01 at 0.5 mm, 4.32 / 4.36 at 1 mm,
-/// 9.9 / 9.5 at 1.5 mm and 15.8 / 15.5 at 2 mm: a crack of about 1 mm turns the status WARN,
-/// one of about 1.7 mm ERROR. Healthy runs stay below 4: 2.55-2.77 at 1000-2500 rpm and
-/// 40-120 N m with either preset, except the IIS3DWB at 2500 rpm and 120 N m (3.8).
+/// spread below 0.01) FM4 2.18 / NA4 2.31 healthy, 2.17 / 2.33 at 0.5 mm, 2.61 / 2.75 at
+/// 1 mm, 3.29 / 3.38 at 1.2 mm, 5.38 / 5.31 at 1.5 mm, 11.3 / 11.1 at 2 mm and 15.5 / 16.1 at
+/// 2.5 mm: a crack of about 1.2 mm turns the status WARN, one of about 1.95 mm ERROR. Healthy
+/// runs with the ADXL1002 stay below 2.9 from 1000 rpm / 40 N m to 2500 rpm / 120 N m (the
+/// IIS3DWB at 2500 rpm and 120 N m reads 4.1: raise the thresholds for it there).
 #[derive(Debug, Clone, PartialEq)]
 pub struct DiagnosticThresholds {
-    /// FM4 (kurtosis of the difference signal) for WARN (default: 4.0).
+    /// FM4 (kurtosis of the difference signal) for WARN (default: 3.2).
     pub fm4_warn: f64,
-    /// FM4 for ERROR (default: 12.0).
+    /// FM4 for ERROR (default: 10.0).
     pub fm4_error: f64,
-    /// NA4 for WARN (default: 4.0).
+    /// NA4 for WARN (default: 3.3).
     pub na4_warn: f64,
-    /// NA4 for ERROR (default: 12.0).
+    /// NA4 for ERROR (default: 10.0).
     pub na4_error: f64,
 }
 
 impl Default for DiagnosticThresholds {
     fn default() -> Self {
         Self {
-            fm4_warn: 4.0,
-            fm4_error: 12.0,
-            na4_warn: 4.0,
-            na4_error: 12.0,
+            fm4_warn: 3.2,
+            fm4_error: 10.0,
+            na4_warn: 3.3,
+            na4_error: 10.0,
         }
     }
 }

@@ -910,7 +910,7 @@ pub static PARAMETERS: &[ParamSpec] = &[
     doubles_param!(
         "housing.mode_masses_kg",
         dynamics.housing.mode_masses_kg,
-        "Modal mass of each structural mode, kg (default: [6.0, 8.0, 10.0])"
+        "Modal mass of each structural mode, kg (default: [12.0, 16.0, 20.0])"
     ),
     doubles_param!(
         "housing.mode_shapes",

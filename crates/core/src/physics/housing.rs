@@ -116,7 +116,7 @@ pub struct HousingParams {
     pub mode_frequencies_hz: Vec<f64>,
     /// Damping ratio of each mode (default: [0.02, 0.02, 0.025]).
     pub mode_damping_ratios: Vec<f64>,
-    /// Modal mass of each mode for its shape values, kg (default: [6, 8, 10]).
+    /// Modal mass of each mode for its shape values, kg (default: [12, 16, 20]).
     pub mode_masses_kg: Vec<f64>,
     /// Shape values, four per mode: driver bearing x, y, driven bearing x, y (default:
     /// [0.14, 0.45, 0.14, 0.36,  0.45, 0.14, -0.36, -0.14,  0.09, 0.45, -0.09, -0.45]).
@@ -145,19 +145,19 @@ pub fn default_modes() -> Vec<HousingMode> {
         HousingMode {
             frequency_hz: 1850.0,
             damping_ratio: 0.02,
-            modal_mass_kg: 6.0,
+            modal_mass_kg: 12.0,
             shape: [0.14, 0.45, 0.14, 0.36],
         },
         HousingMode {
             frequency_hz: 3350.0,
             damping_ratio: 0.02,
-            modal_mass_kg: 8.0,
+            modal_mass_kg: 16.0,
             shape: [0.45, 0.14, -0.36, -0.14],
         },
         HousingMode {
             frequency_hz: 5450.0,
             damping_ratio: 0.025,
-            modal_mass_kg: 10.0,
+            modal_mass_kg: 20.0,
             shape: [0.09, 0.45, -0.09, -0.45],
         },
     ]

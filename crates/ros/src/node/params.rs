@@ -183,25 +183,25 @@ pub static NODE_PARAMETERS: &[NodeParamSpec] = &[
         "diagnostics.fm4_warn",
         topics.thresholds.fm4_warn,
         Runtime,
-        "FM4 at which the gear mesh status turns WARN (default: 4.0)"
+        "FM4 at which the gear mesh status turns WARN (default: 3.2)"
     ),
     double_param!(
         "diagnostics.fm4_error",
         topics.thresholds.fm4_error,
         Runtime,
-        "FM4 at which the gear mesh status turns ERROR (default: 12.0)"
+        "FM4 at which the gear mesh status turns ERROR (default: 10.0)"
     ),
     double_param!(
         "diagnostics.na4_warn",
         topics.thresholds.na4_warn,
         Runtime,
-        "NA4 at which the gear mesh status turns WARN (default: 4.0)"
+        "NA4 at which the gear mesh status turns WARN (default: 3.3)"
     ),
     double_param!(
         "diagnostics.na4_error",
         topics.thresholds.na4_error,
         Runtime,
-        "NA4 at which the gear mesh status turns ERROR (default: 12.0)"
+        "NA4 at which the gear mesh status turns ERROR (default: 10.0)"
     ),
     string_param!(
         "hardware_id",
