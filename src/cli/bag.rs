@@ -1,10 +1,12 @@
 //! `gearbox_sim bag repair DIR`: restores a readable bag from one whose writer was killed.
 //!
-//! Contract: the report goes to stdout as `key: value` lines (`status`, `mcap`, `recovered`,
-//! one `topic` line per topic, `discarded_tail_bytes`, `stop_reason`). Exit codes: 0 the bag
-//! is readable (repaired, or it was complete and was rewritten unchanged in content); 2 `DIR`
-//! is not a bag directory (missing, no or several `.mcap` files, not an MCAP file); 1 an I/O
-//! failure while rewriting.
+//! Contract: the report goes to stdout as `key: value` lines (`status`, `mcap`,
+//! `original_bytes`, `recovered`, one `topic` line per topic, one `file` line per MCAP file
+//! with what was done with it, `discarded_tail_bytes`, `stop_reason`). Exit codes: 0 the bag
+//! is readable (repaired; or it was complete: files kept, metadata.yaml written; or rewritten
+//! with `--bag-version`); 2 `DIR` is not a bag that can be repaired (missing, no `.mcap`,
+//! several that are not one split bag's `<bag>_<i>.mcap`, not MCAP, a complete file whose
+//! summary does not read, a cut file that is not the last); 1 an I/O failure while rewriting.
 
 use std::io::Write;
 use std::path::PathBuf;
@@ -12,7 +14,9 @@ use std::path::PathBuf;
 use clap::{Args, Subcommand};
 
 use super::error::{CommandError, ErrorKind, usage_if};
-use gearbox_sim_ros::recording::{BagConfig, BagError, MetadataVersion, repair, repair_with};
+use gearbox_sim_ros::recording::{
+    BagConfig, BagError, FileRepair, MetadataVersion, repair, repair_with,
+};
 
 /// Flags of `gearbox_sim bag`.
 #[derive(Debug, Args)]
@@ -25,18 +29,20 @@ pub struct BagArgs {
 /// The bag subcommands.
 #[derive(Debug, Subcommand)]
 pub enum BagCommand {
-    /// Restore a bag whose writer was killed: rewrite its complete chunks into a closed MCAP
-    /// (summary, statistics) and write metadata.yaml.
+    /// Restore a bag whose writer was killed: rewrite the complete chunks of its cut (last)
+    /// file into a closed MCAP (summary, statistics), keep its complete files, write
+    /// metadata.yaml.
     Repair(RepairArgs),
 }
 
 /// Flags of `gearbox_sim bag repair`.
 #[derive(Debug, Args)]
 pub struct RepairArgs {
-    /// The bag directory (holding one `.mcap` file).
+    /// The bag directory (one `.mcap` file, or a split bag's `<bag>_0.mcap`, `<bag>_1.mcap`, ...).
     #[arg(value_name = "DIR")]
     pub dir: PathBuf,
-    /// metadata.yaml version to write, 8 or 9 (default: the one the bag's channels show).
+    /// metadata.yaml version to write, 8 or 9 (default: the one the bag's channels show); a
+    /// bag of one file is rewritten in it, a split bag must already have it.
     #[arg(long, value_name = "8|9")]
     pub bag_version: Option<u32>,
 }
@@ -65,7 +71,12 @@ impl CommandError for BagCommandError {
             self,
             BagCommandError::Version(_)
                 | BagCommandError::NoDirectory(_)
-                | BagCommandError::Bag(BagError::McapFileCount { .. } | BagError::NotMcap { .. })
+                | BagCommandError::Bag(
+                    BagError::McapFileCount { .. }
+                        | BagError::NotMcap { .. }
+                        | BagError::SplitBag { .. }
+                        | BagError::Unreadable { .. }
+                )
         ))
     }
 }
@@ -104,10 +115,16 @@ fn run_repair(args: &RepairArgs, out: &mut dyn Write) -> Result<(), BagCommandEr
         )?,
         None => repair(&args.dir)?,
     };
-    let status = if report.was_complete {
+    let status = if !report.was_complete {
+        "repaired"
+    } else if report
+        .files
+        .iter()
+        .any(|f| f.action == FileRepair::Rewritten)
+    {
         "complete (rewritten)"
     } else {
-        "repaired"
+        "complete"
     };
     writeln!(out, "status: {status}")?;
     writeln!(out, "mcap: {}", report.mcap_path.display())?;
@@ -115,6 +132,16 @@ fn run_repair(args: &RepairArgs, out: &mut dyn Write) -> Result<(), BagCommandEr
     writeln!(out, "recovered: {} messages", report.recovered_messages)?;
     for (topic, count) in &report.recovered_per_topic {
         writeln!(out, "topic: {topic} {count}")?;
+    }
+    for file in &report.files {
+        let name = file.path.file_name().unwrap_or(file.path.as_os_str());
+        writeln!(
+            out,
+            "file: {} {} {} messages",
+            name.to_string_lossy(),
+            file.action.name(),
+            file.message_count
+        )?;
     }
     writeln!(out, "discarded_tail_bytes: {}", report.discarded_tail_bytes)?;
     writeln!(

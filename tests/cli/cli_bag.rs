@@ -238,3 +238,83 @@ fn a_killed_simulate_loses_at_most_the_open_chunk() {
     let in_metadata = format!("message_count: {counted}");
     assert!(metadata.contains(&in_metadata), "{metadata}");
 }
+
+#[test]
+fn repair_of_a_split_bag_keeps_its_complete_files() {
+    let tmp = tempfile::tempdir().unwrap();
+    let bag = tmp.path().join("split");
+    let output = Command::new(BIN)
+        .args([
+            "simulate",
+            "--duration-s",
+            "2.5",
+            "--bag-max-duration-s",
+            "1",
+        ])
+        .args(["--bag-chunk-s", "0.1"])
+        .arg("--bag")
+        .arg(&bag)
+        .output()
+        .unwrap();
+    assert!(output.status.success());
+    let names = ["split_0.mcap", "split_1.mcap", "split_2.mcap"];
+    let complete: Vec<Vec<u8>> = names
+        .iter()
+        .map(|n| fs::read(bag.join(n)).unwrap())
+        .collect();
+    // As a SIGKILL in the last file leaves it: no metadata.yaml, the last file cut.
+    fs::remove_file(bag.join("metadata.yaml")).unwrap();
+    fs::write(bag.join(names[2]), &complete[2][..complete[2].len() / 2]).unwrap();
+    let repair = |dir: &Path| {
+        Command::new(BIN)
+            .args(["bag", "repair"])
+            .arg(dir)
+            .output()
+            .unwrap()
+    };
+    let output = repair(&bag);
+    let stdout = String::from_utf8_lossy(&output.stdout);
+    assert_eq!(output.status.code(), Some(0), "{stdout}");
+    assert!(stdout.contains("status: repaired"), "{stdout}");
+    for name in &names[..2] {
+        assert!(stdout.contains(&format!("file: {name} kept ")), "{stdout}");
+    }
+    assert!(stdout.contains("file: split_2.mcap repaired "), "{stdout}");
+    for (name, bytes) in names[..2].iter().zip(&complete) {
+        assert!(
+            fs::read(bag.join(name)).unwrap() == *bytes,
+            "{name} changed"
+        );
+    }
+    let metadata = fs::read_to_string(bag.join("metadata.yaml")).unwrap();
+    assert!(
+        metadata.contains("relative_file_paths: [split_0.mcap, split_1.mcap, split_2.mcap]"),
+        "{metadata}"
+    );
+    let total: usize = names
+        .iter()
+        .map(|n| messages(&bag.join(n)).values().map(Vec::len).sum::<usize>())
+        .sum();
+    assert!(
+        stdout.contains(&format!("recovered: {total} messages")),
+        "{stdout}"
+    );
+    assert!(
+        metadata.contains(&format!("  message_count: {total}\n")),
+        "{metadata}"
+    );
+
+    // A cut file that is not the last: refused (exit 2), the file named, nothing changed.
+    fs::write(bag.join(names[1]), &complete[1][..complete[1].len() / 2]).unwrap();
+    let output = repair(&bag);
+    assert_eq!(output.status.code(), Some(2));
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    assert!(
+        stderr.contains("split_1.mcap") && stderr.contains("not the last file"),
+        "{stderr}"
+    );
+    assert_eq!(
+        fs::read(bag.join(names[1])).unwrap().len(),
+        complete[1].len() / 2
+    );
+}

@@ -1,6 +1,6 @@
-//! rosbag2 recording: bag directories holding one MCAP file (profile `ros2`, CDR payloads,
-//! one `ros2msg` schema per type) plus `metadata.yaml`, and repair of a bag whose writer
-//! was killed.
+//! rosbag2 recording: bag directories holding one MCAP file, or several for a split bag
+//! (profile `ros2`, CDR payloads, one `ros2msg` schema per type), plus `metadata.yaml`, and
+//! repair of a bag whose writer was killed.
 //!
 //! Conventions:
 //! - Times are nanoseconds given by the caller (sim or wall time, the caller decides);
@@ -22,7 +22,7 @@ use std::path::PathBuf;
 
 pub use metadata::{BagFileInfo, BagMetadata, MetadataVersion, TopicInfo};
 pub use qos::{Durability, History, QosProfile, Reliability};
-pub use repair::{RepairReport, repair, repair_with};
+pub use repair::{FileRepair, RepairReport, RepairedFile, repair, repair_with};
 pub use split::SplitConfig;
 pub use topic_bag::{TopicBag, TopicBagLayout};
 pub use topic_recorder::{RecorderError, TopicRecorder, offline_topic_settings};
@@ -79,4 +79,11 @@ pub enum BagError {
     /// The MCAP is not a readable rosbag2 file at all (no header).
     #[error("{path}: not an MCAP file: {reason}")]
     NotMcap { path: PathBuf, reason: String },
+    /// The files of a split bag do not form one bag a killed writer could have left (names,
+    /// numbering, a cut file before the last, a file metadata.yaml lists that is missing).
+    #[error("{path}: {reason}")]
+    SplitBag { path: PathBuf, reason: String },
+    /// A complete MCAP file (it has a footer) whose summary or statistics do not read.
+    #[error("{path}: unreadable: {reason}")]
+    Unreadable { path: PathBuf, reason: String },
 }

@@ -242,6 +242,27 @@ impl BagWriter {
         })
     }
 
+    /// Makes this writer the last file of a split bag whose earlier, complete files are
+    /// `files` (repair): the metadata lists them before this file and counts their messages
+    /// (`counts`, per topic name) and times, and each topic's sequence numbers go on after its
+    /// earlier messages, as the writer that was killed numbered them. Call after adding the
+    /// topics.
+    pub(super) fn continue_after(
+        &mut self,
+        files: Vec<BagFileInfo>,
+        counts: &BTreeMap<String, u64>,
+        time_bounds_ns: Option<(u64, u64)>,
+    ) {
+        for state in &mut self.topics {
+            let count = counts.get(&state.info.name).copied().unwrap_or(0);
+            state.message_count = count;
+            // The writer's numbering wraps at u32, as MCAP's sequence field does.
+            state.next_sequence = count as u32;
+        }
+        self.finished_files = files;
+        self.time_bounds_ns = time_bounds_ns;
+    }
+
     /// The MCAP file this bag ends up in.
     pub fn mcap_path(&self) -> &Path {
         &self.final_path

@@ -3,6 +3,7 @@
 
 mod bag_peer_fixture;
 mod bag_repair;
+mod bag_repair_split;
 mod bag_roundtrip;
 mod msgs_cdr;
 mod msgs_definitions;
