@@ -6,11 +6,17 @@ message as written. Readers: rosbags (AnyReader, Jazzy typestore, our types regi
 from the bag's embedded definitions; it also recomputes RIHS01 hashes), mcap +
 mcap-ros2-support (read_ros2_messages, decoding from the embedded definitions), and
 `pymcap-cli doctor` (MCAP specification conformance).
+
+A split bag (`gearbox_sim simulate --bag-max-duration-s`) as a killed writer leaves it (no
+metadata.yaml; the last file cut short, or holding only its header) is restored by
+`gearbox_sim bag repair` and read by the same readers: its messages are the first ones of the
+uninterrupted bag, its complete files unchanged, metadata.yaml's `files` agree with the files.
 """
 
 import json
 import math
 import os
+import shutil
 import subprocess
 import sys
 from pathlib import Path
@@ -20,6 +26,7 @@ from mcap.reader import make_reader
 from mcap_ros2.reader import read_ros2_messages
 from rosbags.highlevel import AnyReader
 from rosbags.typesys import Stores, get_types_from_msg, get_typestore
+from ruamel.yaml import YAML
 
 REPO = Path(__file__).resolve().parents[2]
 BAGS = ["peer_v8", "peer_v9"]
@@ -126,3 +133,142 @@ def test_pymcap_cli_doctor_passes(bag_root, name):
                             capture_output=True, text=True)
     assert result.returncode == 0, result.stdout + result.stderr
     assert "passed MCAP" in result.stdout, result.stdout
+
+
+def gearbox_sim():
+    path = Path(os.environ.get("GEARBOX_SIM_BIN", REPO / "target" / "debug" / "gearbox_sim"))
+    if not path.exists():
+        pytest.fail(f"{path} missing: run `cargo build --bins` first")
+    return path
+
+
+@pytest.fixture(scope="module")
+def split_bag(tmp_path_factory):
+    """An uninterrupted split bag of three files (1 s each, 0.1 s chunks)."""
+    bag = tmp_path_factory.mktemp("split") / "split"
+    result = subprocess.run(
+        [gearbox_sim(), "simulate", "--duration-s", "2.5", "--bag", bag,
+         "--bag-max-duration-s", "1", "--bag-chunk-s", "0.1"],
+        capture_output=True, text=True)
+    assert result.returncode == 0, result.stderr
+    assert sorted(p.name for p in bag.glob("*.mcap")) == [f"split_{i}.mcap" for i in range(3)]
+    return bag
+
+
+def bag_info(bag):
+    text = (bag / "metadata.yaml").read_text()
+    return YAML(typ="safe").load(text)["rosbag2_bagfile_information"]
+
+
+def rosbags_messages(bag):
+    """(topic, log time, raw CDR) of every message, in log-time order, each decoded by rosbags
+    (the bag's own types registered from its embedded definitions)."""
+    typestore = jazzy_typestore_with_embedded_types(next(bag.glob("*_0.mcap")))
+    out = []
+    with AnyReader([bag], default_typestore=typestore) as reader:
+        for connection, timestamp, raw in reader.messages():
+            reader.deserialize(raw, connection.msgtype)
+            out.append((connection.topic, timestamp, bytes(raw)))
+        assert reader.message_count == len(out)
+    return out
+
+
+def per_topic(messages):
+    topics = {}
+    for topic, timestamp, raw in messages:
+        topics.setdefault(topic, []).append((timestamp, raw))
+    return topics
+
+
+def killed_copy(split_bag, tmp_path, keep_last_bytes):
+    """The bag as a writer killed in its last file leaves it: no metadata.yaml, the last file
+    cut to its first `keep_last_bytes(data)` bytes."""
+    cut = tmp_path / "split"
+    shutil.copytree(split_bag, cut)
+    (cut / "metadata.yaml").unlink()
+    last = cut / "split_2.mcap"
+    data = last.read_bytes()
+    last.write_bytes(data[:keep_last_bytes(data)])
+    return cut
+
+
+def repair(bag):
+    result = subprocess.run([gearbox_sim(), "bag", "repair", bag], capture_output=True, text=True)
+    assert result.returncode == 0, result.stdout + result.stderr
+    return result.stdout
+
+
+def assert_files_agree_with_metadata(bag):
+    """metadata.yaml lists exactly the files on disk; each entry's count, start and duration
+    are those of the file's messages (mcap reader), and the totals add up."""
+    info = bag_info(bag)
+    names = sorted(p.name for p in bag.glob("*.mcap"))
+    assert info["relative_file_paths"] == names
+    assert [f["path"] for f in info["files"]] == names
+    starts, ends = [], []
+    for entry in info["files"]:
+        with open(bag / entry["path"], "rb") as f:
+            reader = make_reader(f)
+            summary = reader.get_summary()
+            times = [m.log_time for _, _, m in reader.iter_messages()]
+        assert summary.statistics.message_count == entry["message_count"] == len(times)
+        assert entry["starting_time"]["nanoseconds_since_epoch"] == min(times)
+        assert entry["duration"]["nanoseconds"] == max(times) - min(times)
+        assert sum(1 for _ in read_ros2_messages(bag / entry["path"])) == len(times)
+        starts.append(min(times))
+        ends.append(max(times))
+    assert info["message_count"] == sum(f["message_count"] for f in info["files"])
+    assert info["message_count"] == sum(t["message_count"]
+                                        for t in info["topics_with_message_count"])
+    assert info["starting_time"]["nanoseconds_since_epoch"] == min(starts)
+    assert info["duration"]["nanoseconds"] == max(ends) - min(starts)
+    return info
+
+
+def test_split_bag_killed_in_its_last_file_is_repaired_and_read(split_bag, tmp_path):
+    cut = killed_copy(split_bag, tmp_path, lambda data: len(data) * 3 // 5)
+    stdout = repair(cut)
+    assert "status: repaired" in stdout
+    assert "file: split_0.mcap kept" in stdout and "file: split_1.mcap kept" in stdout
+    assert "file: split_2.mcap repaired" in stdout
+    for name in ["split_0.mcap", "split_1.mcap"]:
+        assert (cut / name).read_bytes() == (split_bag / name).read_bytes(), name
+    info = assert_files_agree_with_metadata(cut)
+    whole = per_topic(rosbags_messages(split_bag))
+    repaired = per_topic(rosbags_messages(cut))
+    assert set(repaired) == set(whole)
+    lost = 0
+    for topic, messages in repaired.items():
+        # Exactly the first messages of the uninterrupted bag, bytes and times.
+        assert messages == whole[topic][:len(messages)], topic
+        lost += len(whole[topic]) - len(messages)
+    assert lost > 0
+    assert info["message_count"] == sum(map(len, repaired.values()))
+    cli = Path(sys.executable).parent / "pymcap-cli"
+    command = str(cli) if cli.exists() else "pymcap-cli"
+    result = subprocess.run([command, "doctor", str(cut / "split_2.mcap")],
+                            capture_output=True, text=True)
+    assert result.returncode == 0, result.stdout + result.stderr
+
+
+def header_end(data):
+    """End of the first record after the magic (the MCAP Header)."""
+    length = int.from_bytes(data[9:17], "little")
+    return 8 + 9 + length
+
+
+@pytest.mark.parametrize("keep", ["nothing", "header"])
+def test_split_bag_killed_between_files_is_repaired_and_read(split_bag, tmp_path, keep):
+    cut = killed_copy(split_bag, tmp_path, (lambda d: 0) if keep == "nothing" else header_end)
+    stdout = repair(cut)
+    assert "file: split_2.mcap removed" in stdout, stdout
+    assert not (cut / "split_2.mcap").exists()
+    info = assert_files_agree_with_metadata(cut)
+    assert info["relative_file_paths"] == ["split_0.mcap", "split_1.mcap"]
+    whole = bag_info(split_bag)
+    assert info["files"] == whole["files"][:2]
+    messages = rosbags_messages(cut)
+    assert len(messages) == sum(f["message_count"] for f in whole["files"][:2])
+    first_two = [m for m in rosbags_messages(split_bag)
+                 if m[1] < whole["files"][2]["starting_time"]["nanoseconds_since_epoch"]]
+    assert sorted(messages) == sorted(first_two)
