@@ -38,6 +38,25 @@ if [ ! -x target/peer-venv/bin/python ] || ! target/peer-venv/bin/python -c 'imp
 fi
 target/peer-venv/bin/pip install -q --disable-pip-version-check -r tests/peers/requirements.txt
 
+step "peer-test JavaScript packages (pinned: tests/peers/js/package-lock.json)"
+# Node.js and npm: the machine's own (its image ships Node.js 20 with npm); where there are
+# none, Debian's. The packages go into target/peer-js with `npm ci` (exact versions and
+# integrity hashes from the lock file, no install scripts); skipped when that lock file is
+# already installed there.
+if ! command -v node >/dev/null || ! command -v npm >/dev/null; then
+    echo "installing Debian's Node.js and npm"
+    apt-get update -qq
+    DEBIAN_FRONTEND=noninteractive apt-get install -y -qq nodejs=18.20.4+dfsg-1~deb12u2 npm=9.2.0~ds1-1
+fi
+echo "node $(node --version), npm $(npm --version)"
+if [ ! -d target/peer-js/node_modules ] ||
+    ! cmp -s tests/peers/js/package-lock.json target/peer-js/package-lock.json; then
+    rm -rf target/peer-js
+    mkdir -p target/peer-js
+    cp tests/peers/js/package.json tests/peers/js/package-lock.json target/peer-js/
+    (cd target/peer-js && npm ci --ignore-scripts --no-audit --no-fund)
+fi
+
 step "cargo fmt --check"
 cargo fmt --check
 

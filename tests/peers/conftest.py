@@ -6,6 +6,8 @@ Run (from the repository root, as root):
     python3 -m venv target/peer-venv
     target/peer-venv/bin/pip install -r tests/peers/requirements.txt
     cargo build --example ros_plumbing_demo
+    mkdir -p target/peer-js && cp tests/peers/js/package*.json target/peer-js/ &&
+        (cd target/peer-js && npm ci --ignore-scripts)     # for test_foxglove_js.py
     tests/peers/netns.sh target/peer-venv/bin/python -m pytest tests/peers -v
 
 The whole pytest session runs inside the namespace made by netns.sh; each test gets its own
