@@ -10,8 +10,11 @@ step() { printf '\n==> %s\n' "$*"; }
 step "system packages (Debian, pinned)"
 # rosidl, catkin_pkg and ament_xmllint validate our interface package (tests/peers); they are
 # Debian's, so the peer venv is made from Debian's python3 with its system site packages.
+# Chromium runs Foxglove Studio for tests/peers/test_foxglove_studio.py; it is not pinned:
+# Debian's security updates replace its version every few weeks, and the old one leaves the
+# archive.
 debian_packages=(
-    iproute2 util-linux python3-venv
+    iproute2 util-linux python3-venv chromium
     python3-rosidl=3.3.1-1 rosidl-tools=3.3.1-1 python3-empy=3.3.4-2
     python3-catkin-pkg=0.5.2-5 python3-ament-xmllint=0.13.2-4
 )
