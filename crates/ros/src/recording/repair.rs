@@ -19,7 +19,7 @@ use mcap::sans_io::{LinearReaderOptions, SummaryReadEvent, SummaryReader, Summar
 use yaml_rust2::YamlLoader;
 
 use super::BagError;
-use super::metadata::{BagFileInfo, BagMetadata, MetadataVersion, TopicInfo};
+use super::metadata::{BagFileInfo, BagMetadata, MetadataVersion};
 use super::qos::parse_qos_profiles;
 use super::split::SplitConfig;
 use super::writer::{
@@ -562,13 +562,7 @@ impl Earlier {
             topics: self
                 .topics
                 .iter()
-                .map(|t| TopicInfo {
-                    name: t.name.clone(),
-                    type_name: t.type_name.clone(),
-                    type_hash: t.type_hash.clone(),
-                    offered_qos: t.offered_qos.clone(),
-                    message_count: self.counts[&t.name],
-                })
+                .map(|t| t.info(self.counts[&t.name]))
                 .collect(),
             ros_distro: ros_distro.to_string(),
             files: self.files.clone(),

@@ -131,6 +131,19 @@ pub struct RawTopic {
     pub offered_qos: Vec<QosProfile>,
 }
 
+impl RawTopic {
+    /// The topic as metadata.yaml lists it, with `message_count` messages.
+    pub(super) fn info(&self, message_count: u64) -> TopicInfo {
+        TopicInfo {
+            name: self.name.clone(),
+            type_name: self.type_name.clone(),
+            type_hash: self.type_hash.clone(),
+            offered_qos: self.offered_qos.clone(),
+            message_count,
+        }
+    }
+}
+
 struct TopicState {
     info: RawTopic,
     channel_id: u16,
@@ -509,13 +522,7 @@ impl BagWriter {
             topics: self
                 .topics
                 .iter()
-                .map(|t| TopicInfo {
-                    name: t.info.name.clone(),
-                    type_name: t.info.type_name.clone(),
-                    type_hash: t.info.type_hash.clone(),
-                    offered_qos: t.info.offered_qos.clone(),
-                    message_count: t.message_count,
-                })
+                .map(|t| t.info.info(t.message_count))
                 .collect(),
             ros_distro: self.config.ros_distro.clone(),
             files: if self.finished_files.is_empty() {

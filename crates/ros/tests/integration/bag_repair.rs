@@ -13,7 +13,9 @@ use gearbox_sim_ros::msgs::builtin_interfaces::Time;
 use gearbox_sim_ros::msgs::rosgraph_msgs::Clock;
 use gearbox_sim_ros::msgs::std_msgs::Float64;
 use gearbox_sim_ros::msgs::{RosType, from_cdr};
-use gearbox_sim_ros::recording::{BagConfig, BagWriter, MetadataVersion, QosProfile, repair};
+use gearbox_sim_ros::recording::{
+    BagConfig, BagSummary, BagWriter, MetadataVersion, QosProfile, repair,
+};
 use yaml_rust2::YamlLoader;
 
 const PERIOD_NS: u64 = 10_000_000;
@@ -25,6 +27,11 @@ fn write_bag(dir: &Path, count: u64, version: MetadataVersion) {
         metadata_version: version,
         ..BagConfig::default()
     };
+    write_bag_with(dir, count, config);
+}
+
+/// Writes `count` Float64 (data = i) and Clock messages at 100 Hz into a bag with `config`.
+pub(crate) fn write_bag_with(dir: &Path, count: u64, config: BagConfig) -> BagSummary {
     let mut bag = BagWriter::create(dir, config).unwrap();
     let value = bag
         .add_topic::<Float64>("/value", &QosProfile::default())
@@ -44,7 +51,7 @@ fn write_bag(dir: &Path, count: u64, version: MetadataVersion) {
         )
         .unwrap();
     }
-    bag.finish().unwrap();
+    bag.finish().unwrap()
 }
 
 /// The `/value` payloads of a bag's MCAP in file order.
@@ -59,7 +66,7 @@ fn values_in(mcap_path: &Path) -> Vec<f64> {
 }
 
 /// (topic, sequence, log time, publish time, payload) of every message in file order.
-fn messages_in(mcap_path: &Path) -> Vec<(String, u32, u64, u64, Vec<u8>)> {
+pub(crate) fn messages_in(mcap_path: &Path) -> Vec<(String, u32, u64, u64, Vec<u8>)> {
     let bytes = std::fs::read(mcap_path).unwrap();
     mcap::MessageStream::new(&bytes)
         .unwrap()
@@ -184,32 +191,40 @@ fn child_writer_for_kill_test() {
     panic!("the parent should have killed this writer");
 }
 
-#[test]
-fn a_writer_killed_with_sigkill_loses_only_its_last_chunk() {
-    let temp = tempfile::tempdir().unwrap();
-    let dir = temp.path().join("killed");
+/// Runs the child writer test `test` (this test binary, `env_var` = `dir`) until it reports
+/// `flushed N` with N >= `messages`, then kills it with SIGKILL (`Child::kill` on Unix: no
+/// destructor, no summary, maybe a partial chunk); returns that N.
+pub(crate) fn run_child_writer_until(test: &str, env_var: &str, dir: &Path, messages: u64) -> u64 {
     let mut child = Command::new(std::env::current_exe().unwrap())
-        .args([
-            "--exact",
-            "bag_repair::child_writer_for_kill_test",
-            "--nocapture",
-        ])
-        .env(CHILD_DIR_VAR, &dir)
+        .args(["--exact", test, "--nocapture"])
+        .env(env_var, dir)
         .stdout(Stdio::piped())
         .stderr(Stdio::null())
         .spawn()
         .unwrap();
     let mut lines = BufReader::new(child.stdout.take().unwrap()).lines();
     let mut flushed = 0u64;
-    while flushed < 3000 {
+    while flushed < messages {
         let line = lines.next().expect("child output").unwrap();
         if let Some(count) = line.strip_prefix("flushed ") {
             flushed = count.parse().unwrap();
         }
     }
-    // Child::kill sends SIGKILL on Unix: no destructor, no summary, maybe a partial chunk.
     child.kill().unwrap();
     child.wait().unwrap();
+    flushed
+}
+
+#[test]
+fn a_writer_killed_with_sigkill_loses_only_its_last_chunk() {
+    let temp = tempfile::tempdir().unwrap();
+    let dir = temp.path().join("killed");
+    let flushed = run_child_writer_until(
+        "bag_repair::child_writer_for_kill_test",
+        CHILD_DIR_VAR,
+        &dir,
+        3000,
+    );
 
     let report = repair(&dir).unwrap();
     assert!(!report.was_complete);

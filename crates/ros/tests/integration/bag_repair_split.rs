@@ -10,19 +10,18 @@
 
 use std::collections::BTreeMap;
 use std::fs;
-use std::io::{BufRead, BufReader, Write};
+use std::io::Write;
 use std::path::{Path, PathBuf};
-use std::process::{Command, Stdio};
 
-use gearbox_sim_ros::msgs::builtin_interfaces::Time;
 use gearbox_sim_ros::msgs::from_cdr;
-use gearbox_sim_ros::msgs::rosgraph_msgs::Clock;
 use gearbox_sim_ros::msgs::std_msgs::Float64;
 use gearbox_sim_ros::recording::{
     BagConfig, BagError, BagWriter, ChunkCompression, FileRepair, MetadataVersion, QosProfile,
     SplitConfig, repair, repair_with,
 };
 use yaml_rust2::{Yaml, YamlLoader};
+
+use crate::bag_repair::{messages_in, run_child_writer_until, write_bag_with};
 
 const PERIOD_NS: u64 = 10_000_000;
 /// 0.5 s files at 100 Hz: 50 messages per topic and file.
@@ -49,22 +48,7 @@ fn write_split_bag(
     compression: ChunkCompression,
     version: MetadataVersion,
 ) -> Vec<PathBuf> {
-    let mut bag = BagWriter::create(dir, split_config(compression, version)).unwrap();
-    let value = bag
-        .add_topic::<Float64>("/value", &QosProfile::default())
-        .unwrap();
-    let clock = bag
-        .add_topic::<Clock>("/clock", &QosProfile::clock())
-        .unwrap();
-    for i in 0..count {
-        let t = i * PERIOD_NS;
-        bag.write(value, &Float64 { data: i as f64 }, t).unwrap();
-        let clock_msg = Clock {
-            clock: Time::from_nanos(t as i64),
-        };
-        bag.write(clock, &clock_msg, t).unwrap();
-    }
-    bag.finish().unwrap().mcap_paths
+    write_bag_with(dir, count, split_config(compression, version)).mcap_paths
 }
 
 /// Every file of a directory (name -> bytes).
@@ -85,26 +69,6 @@ fn copy_dir(from: &Path, to: &Path) {
     for (name, bytes) in snapshot(from) {
         fs::write(to.join(name), bytes).unwrap();
     }
-}
-
-type Message = (String, u32, u64, u64, Vec<u8>);
-
-/// (topic, sequence, log time, publish time, payload) of every message in file order.
-fn messages_in(mcap_path: &Path) -> Vec<Message> {
-    let bytes = fs::read(mcap_path).unwrap();
-    mcap::MessageStream::new(&bytes)
-        .unwrap()
-        .map(|m| m.unwrap())
-        .map(|m| {
-            (
-                m.channel.topic.clone(),
-                m.sequence,
-                m.log_time,
-                m.publish_time,
-                m.data.to_vec(),
-            )
-        })
-        .collect()
 }
 
 fn metadata(dir: &Path) -> Yaml {
@@ -547,28 +511,13 @@ fn child_split_writer_for_kill_test() {
 fn a_split_writer_killed_with_sigkill_loses_only_its_last_chunk() {
     let temp = tempfile::tempdir().unwrap();
     let dir = temp.path().join("killed");
-    let mut child = Command::new(std::env::current_exe().unwrap())
-        .args([
-            "--exact",
-            "bag_repair_split::child_split_writer_for_kill_test",
-            "--nocapture",
-        ])
-        .env(CHILD_DIR_VAR, &dir)
-        .stdout(Stdio::piped())
-        .stderr(Stdio::null())
-        .spawn()
-        .unwrap();
-    let mut lines = BufReader::new(child.stdout.take().unwrap()).lines();
-    let mut flushed = 0u64;
     // 3000 messages: 60 files of 0.5 s.
-    while flushed < 3000 {
-        let line = lines.next().expect("child output").unwrap();
-        if let Some(count) = line.strip_prefix("flushed ") {
-            flushed = count.parse().unwrap();
-        }
-    }
-    child.kill().unwrap(); // SIGKILL
-    child.wait().unwrap();
+    let flushed = run_child_writer_until(
+        "bag_repair_split::child_split_writer_for_kill_test",
+        CHILD_DIR_VAR,
+        &dir,
+        3000,
+    );
     assert!(!dir.join("metadata.yaml").exists());
 
     let report = repair(&dir).unwrap();
