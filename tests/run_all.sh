@@ -10,8 +10,11 @@ step() { printf '\n==> %s\n' "$*"; }
 step "system packages (Debian, pinned)"
 # rosidl, catkin_pkg and ament_xmllint validate our interface package (tests/peers); they are
 # Debian's, so the peer venv is made from Debian's python3 with its system site packages.
+# Chromium runs Foxglove Studio for tests/peers/test_foxglove_studio.py; it is not pinned:
+# Debian's security updates replace its version every few weeks, and the old one leaves the
+# archive.
 debian_packages=(
-    iproute2 util-linux python3-venv
+    iproute2 util-linux python3-venv chromium
     python3-rosidl=3.3.1-1 rosidl-tools=3.3.1-1 python3-empy=3.3.4-2
     python3-catkin-pkg=0.5.2-5 python3-ament-xmllint=0.13.2-4
 )
@@ -37,6 +40,25 @@ if [ ! -x target/peer-venv/bin/python ] || ! target/peer-venv/bin/python -c 'imp
     /usr/bin/python3 -m venv --system-site-packages target/peer-venv
 fi
 target/peer-venv/bin/pip install -q --disable-pip-version-check -r tests/peers/requirements.txt
+
+step "peer-test JavaScript packages (pinned: tests/peers/js/package-lock.json)"
+# Node.js and npm: the machine's own (its image ships Node.js 20 with npm); where there are
+# none, Debian's. The packages go into target/peer-js with `npm ci` (exact versions and
+# integrity hashes from the lock file, no install scripts); skipped when that lock file is
+# already installed there.
+if ! command -v node >/dev/null || ! command -v npm >/dev/null; then
+    echo "installing Debian's Node.js and npm"
+    apt-get update -qq
+    DEBIAN_FRONTEND=noninteractive apt-get install -y -qq nodejs=18.20.4+dfsg-1~deb12u2 npm=9.2.0~ds1-1
+fi
+echo "node $(node --version), npm $(npm --version)"
+if [ ! -d target/peer-js/node_modules ] ||
+    ! cmp -s tests/peers/js/package-lock.json target/peer-js/package-lock.json; then
+    rm -rf target/peer-js
+    mkdir -p target/peer-js
+    cp tests/peers/js/package.json tests/peers/js/package-lock.json target/peer-js/
+    (cd target/peer-js && npm ci --ignore-scripts --no-audit --no-fund)
+fi
 
 step "cargo fmt --check"
 cargo fmt --check

@@ -131,6 +131,19 @@ pub struct RawTopic {
     pub offered_qos: Vec<QosProfile>,
 }
 
+impl RawTopic {
+    /// The topic as metadata.yaml lists it, with `message_count` messages.
+    pub(super) fn info(&self, message_count: u64) -> TopicInfo {
+        TopicInfo {
+            name: self.name.clone(),
+            type_name: self.type_name.clone(),
+            type_hash: self.type_hash.clone(),
+            offered_qos: self.offered_qos.clone(),
+            message_count,
+        }
+    }
+}
+
 struct TopicState {
     info: RawTopic,
     channel_id: u16,
@@ -240,6 +253,27 @@ impl BagWriter {
             file_messages: 0,
             file_closed_bytes: 0,
         })
+    }
+
+    /// Makes this writer the last file of a split bag whose earlier, complete files are
+    /// `files` (repair): the metadata lists them before this file and counts their messages
+    /// (`counts`, per topic name) and times, and each topic's sequence numbers go on after its
+    /// earlier messages, as the writer that was killed numbered them. Call after adding the
+    /// topics.
+    pub(super) fn continue_after(
+        &mut self,
+        files: Vec<BagFileInfo>,
+        counts: &BTreeMap<String, u64>,
+        time_bounds_ns: Option<(u64, u64)>,
+    ) {
+        for state in &mut self.topics {
+            let count = counts.get(&state.info.name).copied().unwrap_or(0);
+            state.message_count = count;
+            // The writer's numbering wraps at u32, as MCAP's sequence field does.
+            state.next_sequence = count as u32;
+        }
+        self.finished_files = files;
+        self.time_bounds_ns = time_bounds_ns;
     }
 
     /// The MCAP file this bag ends up in.
@@ -488,13 +522,7 @@ impl BagWriter {
             topics: self
                 .topics
                 .iter()
-                .map(|t| TopicInfo {
-                    name: t.info.name.clone(),
-                    type_name: t.info.type_name.clone(),
-                    type_hash: t.info.type_hash.clone(),
-                    offered_qos: t.info.offered_qos.clone(),
-                    message_count: t.message_count,
-                })
+                .map(|t| t.info.info(t.message_count))
                 .collect(),
             ros_distro: self.config.ros_distro.clone(),
             files: if self.finished_files.is_empty() {
