@@ -214,8 +214,29 @@ impl Layout {
             mode_filters.push((design, mode_block_len));
             mode_block_len += designs[design].len();
         }
-        let mut sensors = Vec::new();
+        let mut sensors: Vec<SensorFilterSlots> = Vec::new();
         for sensor in &dynamics.sensor_filters {
+            // Two sensors with the same filter on the same body (both on the housing, or on
+            // the same gear) see the same filtered coordinates: share the states.
+            let same_body =
+                |a: SensorLocation, b: SensorLocation| a == b || (a.on_housing() && b.on_housing());
+            let twin = dynamics
+                .sensor_filters
+                .iter()
+                .zip(&sensors)
+                .find(|(other, _)| {
+                    other.cutoff_hz == sensor.cutoff_hz
+                        && other.order == sensor.order
+                        && same_body(other.location, sensor.location)
+                })
+                .map(|(_, slots)| *slots);
+            if let Some(twin) = twin {
+                sensors.push(SensorFilterSlots {
+                    location: sensor.location,
+                    ..twin
+                });
+                continue;
+            }
             let design = designs.len();
             designs.push(FilterDesign::butterworth(sensor.cutoff_hz, sensor.order));
             let len = designs[design].len();

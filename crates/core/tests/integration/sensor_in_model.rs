@@ -230,3 +230,58 @@ fn ideal_sensor_reads_its_input() {
         }
     }
 }
+
+/// Two sensors with the same filter on the housing share its states; each still reads its own
+/// location, exactly as a model with that sensor alone does.
+#[test]
+fn sensors_with_the_same_filter_share_states_and_read_their_own_location() {
+    let filter = |location| SensorFilterParams {
+        location,
+        cutoff_hz: 11_000.0,
+        order: 4,
+    };
+    let mut both = DynamicsParams::with_housing();
+    both.sensor_filters = vec![
+        filter(SensorLocation::DriverBearing),
+        filter(SensorLocation::DrivenBearing),
+    ];
+    let settings = at(20_000.0, 16, IntegratorMode::Fast);
+    let shared = run(&both, settings.clone(), 1.2e-3, 600);
+    let alone_driven = run(
+        &with_sensor_filter(SensorLocation::DrivenBearing, 11_000.0, 4),
+        settings.clone(),
+        1.2e-3,
+        600,
+    );
+    let alone_driver = run(
+        &with_sensor_filter(SensorLocation::DriverBearing, 11_000.0, 4),
+        settings,
+        1.2e-3,
+        600,
+    );
+    assert_eq!(
+        model(&both).state_len(),
+        model(&with_sensor_filter(
+            SensorLocation::DriverBearing,
+            11_000.0,
+            4
+        ))
+        .state_len()
+    );
+    for axis in 0..2 {
+        let driven: Vec<f64> = shared
+            .iter()
+            .map(|s| s.sensor_filtered_accel[1][axis][0])
+            .collect();
+        let driver: Vec<f64> = shared
+            .iter()
+            .map(|s| s.sensor_filtered_accel[0][axis][0])
+            .collect();
+        assert!(relative_error(&driven, &sensor_axis(&alone_driven, axis, 0)) < 1e-12);
+        assert!(relative_error(&driver, &sensor_axis(&alone_driver, axis, 0)) < 1e-12);
+        assert!(
+            relative_error(&driver, &driven) > 1e-3,
+            "the locations differ"
+        );
+    }
+}
