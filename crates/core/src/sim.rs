@@ -182,11 +182,15 @@ impl Gearbox {
         if outputs == ModelOutputs::GroundTruth {
             dynamics_config.dynamics.band_limit.enabled = false;
         }
+        let fine_rate_hz = dynamics_config.simulation.sample_rate_hz;
+        // A sensor off the dynamics' grid is interpolated from the filter's value and rates.
         dynamics_config.dynamics.sensor_filters = sensors
             .iter()
-            .map(|(_, side, c, _)| Accelerometer::model_filter(c, config.sensor_location(*side)))
+            .map(|(_, side, c, _)| {
+                let on_grid = whole(fine_rate_hz / c.output_rate_hz).is_some();
+                Accelerometer::model_filter(c, config.sensor_location(*side), !on_grid)
+            })
             .collect();
-        let fine_rate_hz = dynamics_config.simulation.sample_rate_hz;
         let mut dynamics = dynamics_config.dynamics_simulator(schedule)?;
         dynamics.settle()?;
         let tracked_gear = config.crack.gear;

@@ -28,6 +28,9 @@ pub struct SensorFilterParams {
     pub cutoff_hz: f64,
     /// Butterworth order, 2..=16.
     pub order: u32,
+    /// Whether the filtered acceleration's rate and second rate are computed too (a sensor
+    /// sampled between the dynamics' samples needs them; one on its grid does not).
+    pub rates: bool,
 }
 
 /// Most sensor filters a model carries (one per fitted sensor: driver side, driven side).
@@ -155,6 +158,12 @@ impl FilterDesign {
             z[k + 1] = 0.0;
             k += 2;
         }
+    }
+
+    /// The filtered acceleration of the filter at `start`, from the state's derivative `d`.
+    #[inline]
+    pub fn output_accel(&self, start: usize, d: &[f64]) -> f64 {
+        d[self.output_index(start) + 1]
     }
 
     /// The filtered acceleration and its first two time derivatives

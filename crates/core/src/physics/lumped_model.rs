@@ -127,6 +127,8 @@ struct SensorFilterSlots {
     inputs: [(usize, usize); 2],
     /// Offset of this filter inside each mode block (housing locations only).
     mode_offset: Option<usize>,
+    /// Whether rates are computed ([`SensorFilterParams::rates`]).
+    rates: bool,
 }
 
 /// The state layout and the constants of the housing and the filters.
@@ -233,6 +235,7 @@ impl Layout {
             if let Some(twin) = twin {
                 sensors.push(SensorFilterSlots {
                     location: sensor.location,
+                    rates: sensor.rates,
                     ..twin
                 });
                 continue;
@@ -259,6 +262,7 @@ impl Layout {
                 starts,
                 inputs: coordinates.map(|c| (c, rate_of(c))),
                 mode_offset,
+                rates: sensor.rates,
             });
         }
         let mut mode_starts = Vec::new();
@@ -370,10 +374,23 @@ impl Layout {
     }
 
     /// What sensor filter `j` passes on along `axis` (0 x, 1 y): the filtered acceleration at
-    /// its location and its first two time derivatives `[m/s^2, m/s^3, m/s^4]`.
+    /// its location and its first two time derivatives `[m/s^2, m/s^3, m/s^4]` (zero unless
+    /// the filter computes rates).
     pub fn sensor_kinematics(&self, j: usize, axis: usize, z: &[f64], d: &[f64]) -> [f64; 3] {
         let slots = &self.sensors[j];
         let design = &self.designs[slots.design];
+        if !slots.rates {
+            let mut value = design.output_accel(slots.starts[axis], d);
+            if let (Some(offset), Some(location)) =
+                (slots.mode_offset, slots.location.housing_index())
+            {
+                for (r, mode) in self.modes.iter().enumerate() {
+                    let phi = mode.shape[2 * location + axis];
+                    value += phi * design.output_accel(self.mode_starts[r] + offset, d);
+                }
+            }
+            return [value, 0.0, 0.0];
+        }
         let (input, rate) = slots.inputs[axis];
         let mut out = design.output_kinematics(slots.starts[axis], input, rate, z, d);
         if let (Some(offset), Some(location)) = (slots.mode_offset, slots.location.housing_index())

@@ -110,15 +110,18 @@ impl Accelerometer {
         ))
     }
 
-    /// The analog anti-alias filter of this sensor at `location`, for the model's state.
+    /// The analog anti-alias filter of this sensor at `location`, for the model's state
+    /// (`rates`: see [`SensorFilterParams::rates`]).
     pub fn model_filter(
         config: &AccelerometerConfig,
         location: SensorLocation,
+        rates: bool,
     ) -> SensorFilterParams {
         SensorFilterParams {
             location,
             cutoff_hz: config.bandwidth_hz,
             order: config.filter_order as u32,
+            rates,
         }
     }
 

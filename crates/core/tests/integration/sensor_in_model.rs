@@ -23,6 +23,7 @@ fn with_sensor_filter(location: SensorLocation, cutoff_hz: f64, order: u32) -> D
         location,
         cutoff_hz,
         order,
+        rates: true,
     }];
     dynamics
 }
@@ -182,6 +183,7 @@ fn off_grid_sensor_clock_matches_direct_sampling() {
         location: SensorLocation::DriverBearing,
         cutoff_hz: 6300.0,
         order: 4,
+        rates: true,
     }];
     let direct_settings = SimulationParams {
         sample_rate_hz: odr,
@@ -239,6 +241,7 @@ fn sensors_with_the_same_filter_share_states_and_read_their_own_location() {
         location,
         cutoff_hz: 11_000.0,
         order: 4,
+        rates: true,
     };
     let mut both = DynamicsParams::with_housing();
     both.sensor_filters = vec![
@@ -283,5 +286,25 @@ fn sensors_with_the_same_filter_share_states_and_read_their_own_location() {
             relative_error(&driver, &driven) > 1e-3,
             "the locations differ"
         );
+    }
+}
+
+/// Without rates the filter passes on the same filtered acceleration (and zero rates).
+#[test]
+fn the_value_does_not_depend_on_whether_rates_are_computed() {
+    let with_rates = with_sensor_filter(SensorLocation::DrivenBearing, 6300.0, 4);
+    let mut without = with_rates.clone();
+    without.sensor_filters[0].rates = false;
+    let settings = at(20_000.0, 16, IntegratorMode::Fast);
+    let a = run(&with_rates, settings.clone(), 1.2e-3, 400);
+    let b = run(&without, settings, 1.2e-3, 400);
+    for (x, y) in a.iter().zip(&b) {
+        for axis in 0..2 {
+            assert_eq!(
+                x.sensor_filtered_accel[0][axis][0],
+                y.sensor_filtered_accel[0][axis][0]
+            );
+            assert_eq!(y.sensor_filtered_accel[0][axis][1..], [0.0, 0.0]);
+        }
     }
 }
