@@ -276,9 +276,16 @@ pub fn pair_contact_angle_deg(engine: &MeshStiffness) -> f64 {
     ((g.contact_end_m - g.contact_start_m) / g.driver.base_radius_m).to_degrees()
 }
 
-fn config_at(config: &GearboxConfig, depth_m: f64) -> GearboxConfig {
+/// `config` with its crack at `depth_m`, on the seed's model: the paper's Figures 7-14 are of
+/// a gear pair whose bearings tie each gear to the ground (no housing) and of point samples of
+/// the gear body (no band-limiting filter states), whatever the configuration says about the
+/// housing and the band limit (`DynamicsParams::seed_model`; the other dynamics parameters stay
+/// the configuration's).
+pub fn config_at(config: &GearboxConfig, depth_m: f64) -> GearboxConfig {
     let mut at = config.clone();
     at.crack.depth_m = depth_m;
+    at.dynamics.housing.enabled = false;
+    at.dynamics.band_limit.enabled = false;
     at
 }
 
