@@ -16,6 +16,7 @@ use clap::Args;
 use super::error::{CommandError, ErrorKind, usage_if};
 use gearbox_sim_core::config::{GearboxConfig, ParamValue, ValueSource};
 use gearbox_sim_study::figures::{claims_document, figures, summary_table};
+use gearbox_sim_study::housing::{HousingStudyParams, IndicatorThresholds};
 use gearbox_sim_study::plot::{PlotError, draw_figure};
 use gearbox_sim_study::reproduction::{
     PAPER_DEPTHS_MM, ReproductionError, ReproductionParams, grid, reproduce,
@@ -75,6 +76,18 @@ pub struct ReproduceArgs {
         allow_negative_numbers = true
     )]
     stiffness_step_deg: f64,
+    /// Feature windows per crack depth in the housing study (0 skips the housing study).
+    #[arg(long, value_name = "N", default_value_t = 4)]
+    housing_windows: usize,
+    /// Healthy run of the housing study for the window-to-window spread of FM4 and NA4, s
+    /// (0 skips it).
+    #[arg(
+        long,
+        value_name = "T",
+        default_value_t = 60.0,
+        allow_negative_numbers = true
+    )]
+    healthy_run_s: f64,
     /// Worker threads for the dynamics runs (0: one per core). Results do not depend on it.
     #[arg(long, value_name = "N", default_value_t = 0)]
     threads: usize,
@@ -204,8 +217,29 @@ pub fn plan(args: &ReproduceArgs) -> Result<ReproducePlan, ReproduceCommandError
         duration_s: args.duration_s,
         stiffness_step_deg: args.stiffness_step_deg,
         threads: args.threads,
+        housing: (args.housing_windows > 0).then(|| {
+            let node = gearbox_sim_ros::topics::DiagnosticThresholds::default();
+            HousingStudyParams {
+                windows: args.housing_windows,
+                healthy_run_s: args.healthy_run_s,
+                node_thresholds: Some(IndicatorThresholds {
+                    fm4_warn: node.fm4_warn,
+                    fm4_error: node.fm4_error,
+                    na4_warn: node.na4_warn,
+                    na4_error: node.na4_error,
+                }),
+                ..HousingStudyParams::default()
+            }
+        }),
         ..ReproductionParams::default()
     };
+    if !(args.healthy_run_s.is_finite() && (0.0..=3600.0).contains(&args.healthy_run_s)) {
+        return Err(flag_error(
+            "--healthy-run-s",
+            args.healthy_run_s,
+            "must be in [0, 3600] s",
+        ));
+    }
     params.validate(&config).map_err(|e| match e {
         ReproductionError::Invalid {
             field,
@@ -233,8 +267,16 @@ pub fn run(args: &ReproduceArgs, out: &mut dyn Write) -> Result<(), ReproduceCom
     let plan = plan(args)?;
     let depths = plan.params.all_depths_m().len();
     eprintln!(
-        "gearbox_sim: reproduce: {depths} crack depths, {} s each after {} s settling",
-        plan.params.duration_s, plan.config.simulation.settling_time_s
+        "gearbox_sim: reproduce: {depths} crack depths, {} s each after {} s settling{}",
+        plan.params.duration_s,
+        plan.config.simulation.settling_time_s,
+        plan.params
+            .housing
+            .as_ref()
+            .map_or(String::new(), |h| format!(
+                "; housing study: {} feature windows per depth, healthy run {} s",
+                h.windows, h.healthy_run_s
+            ))
     );
     let study = reproduce(&plan.config, &plan.params)?;
     let dir = &args.out;

@@ -2,7 +2,8 @@
 //! signatures, CSV columns and rows), claims that are computed from the numbers it writes (not
 //! hard-coded), determinism whatever the thread count, and usage errors (exit code 2, message
 //! naming the flag, no files). A small study keeps it fast in a debug build: depths 0 and
-//! 1.2 mm plus a 0.6 mm grid, 0.1 s records (4 revolutions of the cracked gear) after 0.02 s.
+//! 1.2 mm plus a 0.6 mm grid, 0.1 s records (4 revolutions of the cracked gear) after 0.02 s;
+//! the housing study with one feature window (0.8 s) per depth and a healthy run of 0.8 s.
 
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
@@ -11,7 +12,7 @@ fn gearbox_sim() -> Command {
     Command::new(env!("CARGO_BIN_EXE_gearbox_sim"))
 }
 
-const SMALL: [&str; 12] = [
+const SMALL: [&str; 16] = [
     "--depths-mm",
     "0,1.2",
     "--duration-s",
@@ -24,6 +25,10 @@ const SMALL: [&str; 12] = [
     "1.2",
     "--stiffness-step-deg",
     "0.25",
+    "--housing-windows",
+    "1",
+    "--healthy-run-s",
+    "0.8",
 ];
 
 fn reproduce(out: &Path, extra: &[&str]) -> Output {
@@ -117,6 +122,8 @@ fn writes_every_figure_as_png_and_svg_and_the_tables() {
         "fig11_12_spectra",
         "fig13_sideband_zoom",
         "fig14_rms_kurtosis",
+        "housing_spectra",
+        "housing_indicator_trends",
     ] {
         let png = std::fs::read(dir.join(format!("{stem}.png"))).expect("png");
         // PNG signature (ISO/IEC 15948, 5.2).
@@ -135,6 +142,8 @@ fn writes_every_figure_as_png_and_svg_and_the_tables() {
         "fig10_driver_y_displacement.csv",
         "fig11_12_spectra.csv",
         "reproduction.csv",
+        "housing_spectra.csv",
+        "housing_indicators.csv",
     ] {
         let table = Table::read(&dir.join(csv));
         assert!(!table.rows.is_empty(), "{csv} has no rows");
@@ -284,6 +293,74 @@ fn claims_are_computed_from_the_written_numbers() {
     );
 }
 
+/// The housing study (issue 9 item 7): its claims follow from `housing_indicators.csv`, its
+/// spectra cover 0-5 kHz and the housing sensor reads far less than the gear body.
+#[test]
+fn housing_claims_are_computed_from_the_written_numbers() {
+    let dir = shared_run();
+    let table = Table::read(&dir.join("housing_indicators.csv"));
+    let doc = claims(dir);
+    assert_eq!(table.column("depth_mm"), vec![0.0, 0.6, 1.2]);
+    assert_eq!(table.column("windows"), vec![1.0, 1.0, 1.0]);
+    let paper = table.column("paper_depth");
+    let at_paper = |name: &str| -> Vec<f64> {
+        table
+            .column(name)
+            .into_iter()
+            .zip(&paper)
+            .filter(|(_, p)| **p == 1.0)
+            .map(|(v, _)| v)
+            .collect()
+    };
+    let increasing = |v: &[f64]| v.windows(2).all(|w| w[1] > w[0]);
+    let sidebands = at_paper("sideband_sum_mps2");
+    assert_eq!(
+        claim(&doc, "housing_sidebands_grow_with_depth")["holds"],
+        increasing(&sidebands) && sidebands[1] > 2.0 * sidebands[0]
+    );
+    assert_eq!(
+        claim(&doc, "housing_sidebands_grow_with_depth")["holds"],
+        true
+    );
+    let rms_kurtosis =
+        increasing(&at_paper("rms_mean_mps2")) && increasing(&at_paper("kurtosis_mean"));
+    assert_eq!(
+        claim(&doc, "housing_rms_kurtosis_grow_with_depth")["holds"],
+        rms_kurtosis
+    );
+    let fm4_na4 = increasing(&at_paper("fm4_mean")) && increasing(&at_paper("na4_mean"));
+    assert_eq!(
+        claim(&doc, "housing_fm4_na4_grow_with_depth")["holds"],
+        fm4_na4
+    );
+    // One impulse per revolution at 1.2 mm: every revolution's residual peak in the window.
+    let share = table.column("revolutions_peak_in_window_share");
+    assert_eq!(share[2], 1.0);
+    assert_eq!(
+        claim(&doc, "housing_impulse_once_per_revolution")["holds"],
+        true
+    );
+    // The window's min <= mean <= max.
+    for name in ["fm4", "na4"] {
+        let (lo, mean, hi) = (
+            table.column(&format!("{name}_min")),
+            table.column(&format!("{name}_mean")),
+            table.column(&format!("{name}_max")),
+        );
+        for i in 0..mean.len() {
+            assert!(lo[i] <= mean[i] && mean[i] <= hi[i], "{name} row {i}");
+        }
+    }
+    let record = table.column("record_rms_mps2");
+    let body = table.column("gear_body_rms_mps2");
+    assert!(record.iter().zip(&body).all(|(h, g)| *h < 0.2 * g));
+    let spectra = Table::read(&dir.join("housing_spectra.csv"));
+    let freq = spectra.column("frequency_hz");
+    assert_eq!(freq[0], 0.0);
+    assert!((freq[freq.len() - 1] - 5000.0).abs() < 1e-9);
+    assert_eq!(doc["housing"]["healthy_run"]["windows"], 1);
+}
+
 #[test]
 fn same_flags_give_identical_tables_whatever_the_thread_count() {
     let tmp = tempfile::tempdir().expect("tmp");
@@ -295,6 +372,8 @@ fn same_flags_give_identical_tables_whatever_the_thread_count() {
         "fig07_mesh_stiffness.csv",
         "fig10_driver_y_displacement.csv",
         "fig11_12_spectra.csv",
+        "housing_indicators.csv",
+        "housing_spectra.csv",
     ] {
         let a = std::fs::read(one.join(file)).expect("first");
         let b = std::fs::read(two.join(file)).expect("second");
@@ -312,6 +391,7 @@ fn bad_flags_exit_2_name_the_flag_and_write_nothing() {
         (&["--spectrum-depth-mm", "0"][..], "--spectrum-depth-mm"),
         (&["--trend-step-mm", "0"][..], "--trend-step-mm"),
         (&["--settling-s", "-1"][..], "settling"),
+        (&["--healthy-run-s", "-1"][..], "--healthy-run-s"),
     ] {
         let dir = tmp.path().join("never");
         let out = reproduce(&dir, extra);

@@ -12,7 +12,9 @@
 //! (bag and manifest again). The stiffness, simulate and reproduce files at the defaults are
 //! still those of 4c7b0d1. The housing and band-limited outputs (issue 9) are off by default
 //! until the pipeline keeps real time with them; [`EXPECTED_HOUSING`] pins the outputs with both
-//! on.
+//! on. The paper's figures of `reproduce` run the seed's model whatever the housing settings
+//! (issue 9 item 7), so its Figure 7-14 CSVs are those of 4c7b0d1 in both sets; its housing
+//! study (`housing_*.csv`, always with the housing) was added then.
 
 use std::path::Path;
 use std::process::Command;
@@ -229,6 +231,10 @@ fn outputs(dir: &Path, housing: bool) -> Vec<(String, String)> {
             "1.2",
             "--stiffness-step-deg",
             "0.25",
+            "--housing-windows",
+            "1",
+            "--healthy-run-s",
+            "0.8",
         ],
         dir,
     );
@@ -302,6 +308,14 @@ const EXPECTED: &[(&str, &str)] = &[
         "fe6489213f4755ba73f1062c23261bcc97f7af6e9235fe2018462324fa3654a1",
     ),
     (
+        "repro/housing_indicators.csv",
+        "27ccc257ccec0dfa43713c1763014275450d25f2da3aa491b78c21669d9cc7c4",
+    ),
+    (
+        "repro/housing_spectra.csv",
+        "7b5e8298abad341182cfd9867704e9360fe9cd08533287d15b37c52fe21a49ad",
+    ),
+    (
         "repro/reproduction.csv",
         "da5c20aa3b0b392ed601c9b4004e05994ea4048084b365a968d9a29956ce5553",
     ),
@@ -355,15 +369,23 @@ const EXPECTED_HOUSING: &[(&str, &str)] = &[
     ),
     (
         "repro/fig10_driver_y_displacement.csv",
-        "4f6a8056c1610642017d27ccdd2f20ca0293ccfa0e5d9c1dffddff674cbd487c",
+        "509859b951611fc2fcd5c48a2ebea402ad245e0a339525a9d9c5024d50d3addc",
     ),
     (
         "repro/fig11_12_spectra.csv",
-        "bc3f211d85c396a019149c2df1ce3414873c2564918e1a0e6b2319223e8167a2",
+        "fe6489213f4755ba73f1062c23261bcc97f7af6e9235fe2018462324fa3654a1",
+    ),
+    (
+        "repro/housing_indicators.csv",
+        "27ccc257ccec0dfa43713c1763014275450d25f2da3aa491b78c21669d9cc7c4",
+    ),
+    (
+        "repro/housing_spectra.csv",
+        "7b5e8298abad341182cfd9867704e9360fe9cd08533287d15b37c52fe21a49ad",
     ),
     (
         "repro/reproduction.csv",
-        "d35a9755ef0e4a7aec0fc2694a562f670cebf29d828d15dd66634760ae980202",
+        "da5c20aa3b0b392ed601c9b4004e05994ea4048084b365a968d9a29956ce5553",
     ),
 ];
 

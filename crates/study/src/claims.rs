@@ -4,6 +4,7 @@
 use serde::Serialize;
 use serde_json::json;
 
+use super::housing::{HousingDepth, HousingStudy, IndicatorThresholds};
 use super::reproduction::{DepthResponse, PolynomialFit, Reproduction, SignalIndicators};
 use gearbox_sim_core::signal::stats::rms;
 
@@ -31,7 +32,7 @@ pub const LINEAR_R2_LIMIT: f64 = 0.99;
 
 /// Every claim, in the order they are reported.
 pub fn check_claims(study: &Reproduction) -> Vec<Claim> {
-    vec![
+    let mut claims = vec![
         stiffness_falls_with_depth(study),
         largest_loss_at_cracked_tooth_entry(study),
         impulses_once_per_cracked_gear_revolution(study),
@@ -40,7 +41,296 @@ pub fn check_claims(study: &Reproduction) -> Vec<Claim> {
         rms_linear_in_depth(study),
         kurtosis_sudden_at_severe_cracks(study),
         rms_and_kurtosis_grow_with_depth(study),
-    ]
+    ];
+    if let Some(housing) = &study.housing {
+        claims.extend(check_housing_claims(study, housing));
+    }
+    claims
+}
+
+/// The housing study's claims (issue 9 item 7): the seed's claims re-checked on the housing
+/// sensor's signal, and the node's thresholds on it when the study was given them.
+pub fn check_housing_claims(study: &Reproduction, housing: &HousingStudy) -> Vec<Claim> {
+    let mut claims = vec![
+        housing_sidebands_grow_with_depth(study, housing),
+        housing_impulse_once_per_revolution(study, housing),
+        housing_rms_kurtosis_grow_with_depth(housing),
+        housing_fm4_na4_grow_with_depth(housing),
+    ];
+    if let Some(t) = housing.params.node_thresholds {
+        claims.push(node_thresholds_on_housing(housing, t));
+    }
+    claims
+}
+
+/// Indices of the housing depths that are paper depths.
+fn housing_paper(study: &Reproduction, housing: &HousingStudy) -> Vec<usize> {
+    (0..housing.depths.len())
+        .filter(|&i| study.is_paper_depth(housing.depths[i].depth_m))
+        .collect()
+}
+
+/// Whether `values` restricted to `indices` strictly increase.
+fn increasing_at(values: &[f64], indices: &[usize]) -> bool {
+    let picked: Vec<f64> = indices.iter().map(|&i| values[i]).collect();
+    strictly_increasing(&picked)
+}
+
+/// Shallowest depth (mm) from which `values` strictly increase to the deepest one.
+fn increasing_from_mm(depths_mm: &[f64], values: &[f64]) -> f64 {
+    let last_drop = values.windows(2).rposition(|w| w[1] <= w[0]);
+    last_drop.map_or(depths_mm[0], |i| depths_mm[i + 1])
+}
+
+/// Fig. 13 on the housing: sidebands at f_mesh +- k f_shaft grow with depth.
+pub fn housing_sidebands_grow_with_depth(study: &Reproduction, housing: &HousingStudy) -> Claim {
+    let paper = housing_paper(study, housing);
+    let depths_mm: Vec<f64> = housing.depths.iter().map(|d| d.depth_m * 1e3).collect();
+    let sum: Vec<f64> = housing
+        .depths
+        .iter()
+        .map(|d| d.housing.sideband_sum)
+        .collect();
+    let rel: Vec<f64> = housing
+        .depths
+        .iter()
+        .map(|d| d.housing.sideband_sum / d.housing.harmonics[0])
+        .collect();
+    let healthy = housing.index_of(0.0);
+    let spectrum = housing.index_of(study.params.spectrum_depth_m);
+    let grows = increasing_at(&sum, &paper);
+    let above_noise = sum[spectrum] > 2.0 * sum[healthy];
+    Claim {
+        id: "housing_sidebands_grow_with_depth",
+        paper: "Fig. 13, on the housing sensor (issue 9): sidebands at f_mesh +- k x f_shaft grow with depth",
+        criterion: format!(
+            "on the housing sensor's y (noise included), the sum of the sidebands n f_mesh +- k f_shaft (n = 1..{}, k = 1..{}) strictly increases over the paper's depths, and at {} mm it is more than twice the healthy sum (noise and the residual of the healthy run)",
+            study.params.harmonics,
+            study.params.sideband_orders,
+            housing.depths[spectrum].depth_m * 1e3
+        ),
+        holds: grows && above_noise && paper.len() >= 2,
+        finding: format!(
+            "sideband sum / fundamental on the housing: healthy {:.2e}, at {} mm {:.3e}, at {} mm {:.3e}; strictly increasing over the paper's depths: {grows}, over every depth: {} (from {} mm on)",
+            rel[healthy],
+            depths_mm[spectrum],
+            rel[spectrum],
+            depths_mm[depths_mm.len() - 1],
+            rel[rel.len() - 1],
+            strictly_increasing(&sum),
+            increasing_from_mm(&depths_mm, &sum)
+        ),
+        evidence: json!({
+            "depth_mm": depths_mm,
+            "housing_sideband_sum_mps2": sum,
+            "housing_sideband_over_fundamental": rel,
+            "gear_body_sideband_sum_mps2": housing.depths.iter().map(|d| d.gear_body.sideband_sum).collect::<Vec<_>>(),
+        }),
+    }
+}
+
+/// Fig. 10 on the housing: one impulse per revolution of the cracked gear, where its cracked
+/// tooth meshes.
+pub fn housing_impulse_once_per_revolution(study: &Reproduction, housing: &HousingStudy) -> Claim {
+    let paper = housing_paper(study, housing);
+    let checked: Vec<usize> = paper
+        .iter()
+        .copied()
+        .filter(|&i| housing.depths[i].depth_m >= study.params.spectrum_depth_m - 1e-9)
+        .collect();
+    let share = |i: usize| {
+        let m = &housing.depths[i].impulse;
+        m.revolutions_peak_in_window as f64 / m.revolutions.max(1) as f64
+    };
+    let holds = !checked.is_empty()
+        && checked
+            .iter()
+            .all(|&i| housing.depths[i].impulse.tsa_peak_in_window && share(i) >= 0.9);
+    let rows: Vec<serde_json::Value> = housing
+        .depths
+        .iter()
+        .enumerate()
+        .map(|(i, d)| {
+            json!({
+                "depth_mm": d.depth_m * 1e3,
+                "measure": d.impulse,
+                "share_of_revolutions_peak_in_window": share(i),
+            })
+        })
+        .collect();
+    let shallowest = housing
+        .depths
+        .iter()
+        .enumerate()
+        .rev()
+        .take_while(|(i, d)| d.impulse.tsa_peak_in_window && share(*i) >= 0.9)
+        .last()
+        .map(|(_, d)| d.depth_m * 1e3);
+    let window = housing.depths[0].impulse.window_fraction;
+    Claim {
+        id: "housing_impulse_once_per_revolution",
+        paper: "Fig. 10, on the housing sensor (issue 9): one impulse per revolution of the cracked gear",
+        criterion: format!(
+            "for every paper depth from {} mm on, the largest |residual| of the housing signal's TSA over the cracked gear's revolution lies in the cracked tooth's meshing window (half a mesh period before its pair's entry to one after its exit, {:.1} % of a revolution), and so does the largest |residual| of at least 90 % of the single revolutions",
+            study.params.spectrum_depth_m * 1e3,
+            100.0 * window
+        ),
+        holds,
+        finding: format!(
+            "share of revolutions whose peak is in the window: {}; TSA peak in the window from {} mm on (every deeper depth too); a random angle would hit {:.1} %",
+            housing
+                .depths
+                .iter()
+                .enumerate()
+                .filter(|(_, d)| study.is_paper_depth(d.depth_m))
+                .map(|(i, d)| format!("{:.0} % at {} mm", 100.0 * share(i), d.depth_m * 1e3))
+                .collect::<Vec<_>>()
+                .join(", "),
+            shallowest.map_or("no depth".into(), |d| format!("{d}")),
+            100.0 * window
+        ),
+        evidence: json!(rows),
+    }
+}
+
+/// Trend of each indicator over the housing depths, in words and numbers.
+fn trend_evidence(
+    depths_mm: &[f64],
+    name: &str,
+    values: &[f64],
+    paper: &[usize],
+) -> serde_json::Value {
+    let healthy = values[0];
+    json!({
+        "indicator": name,
+        "values": values,
+        "strictly_increasing_over_paper_depths": increasing_at(values, paper),
+        "strictly_increasing_over_every_depth": strictly_increasing(values),
+        "strictly_increasing_from_mm": increasing_from_mm(depths_mm, values),
+        "first_departure_5pct_mm": departure_depth(depths_mm, values, 0.05),
+        "change_at_deepest_pct": 100.0 * (values[values.len() - 1] / healthy - 1.0),
+    })
+}
+
+/// A named indicator of a housing depth.
+type HousingIndicator<'a> = (&'a str, fn(&HousingDepth) -> f64);
+
+fn housing_trend_claim(
+    housing: &HousingStudy,
+    id: &'static str,
+    paper_text: &'static str,
+    picks: [HousingIndicator; 2],
+) -> Claim {
+    let depths_mm: Vec<f64> = housing.depths.iter().map(|d| d.depth_m * 1e3).collect();
+    let paper: Vec<usize> = (0..depths_mm.len())
+        .filter(|&i| {
+            crate::reproduction::PAPER_DEPTHS_MM
+                .iter()
+                .any(|p| (p - depths_mm[i]).abs() < 1e-6)
+        })
+        .collect();
+    let mut holds = paper.len() >= 2;
+    let mut words = Vec::new();
+    let mut evidence = Vec::new();
+    for (name, pick) in picks {
+        let values: Vec<f64> = housing.depths.iter().map(pick).collect();
+        let over_paper = increasing_at(&values, &paper);
+        holds &= over_paper;
+        words.push(format!(
+            "{name} {:.4} healthy -> {:.4} at {} mm ({:+.1} %), strictly increasing over the paper's depths: {over_paper}, over every depth: {} (from {} mm on)",
+            values[0],
+            values[values.len() - 1],
+            depths_mm[depths_mm.len() - 1],
+            100.0 * (values[values.len() - 1] / values[0] - 1.0),
+            strictly_increasing(&values),
+            increasing_from_mm(&depths_mm, &values)
+        ));
+        evidence.push(trend_evidence(&depths_mm, name, &values, &paper));
+    }
+    Claim {
+        id,
+        paper: paper_text,
+        criterion: "on the housing sensor's y (mean over the feature windows of each depth), each indicator strictly increases over the paper's depths 0, 0.4, ..., 2.0 mm (the finer grid reported beside)".into(),
+        holds,
+        finding: words.join("; "),
+        evidence: json!({ "depth_mm": depths_mm, "trends": evidence }),
+    }
+}
+
+/// Sec. 4 on the housing: RMS and kurtosis increase with depth.
+pub fn housing_rms_kurtosis_grow_with_depth(housing: &HousingStudy) -> Claim {
+    housing_trend_claim(
+        housing,
+        "housing_rms_kurtosis_grow_with_depth",
+        "Sec. 4, on the housing sensor (issue 9): RMS and kurtosis increase as the crack grows",
+        [
+            ("RMS [m/s^2]", |d| d.rms.mean),
+            ("kurtosis", |d| d.kurtosis.mean),
+        ],
+    )
+}
+
+/// The node's indicators on the housing: FM4 and NA4 increase with depth.
+pub fn housing_fm4_na4_grow_with_depth(housing: &HousingStudy) -> Claim {
+    housing_trend_claim(
+        housing,
+        "housing_fm4_na4_grow_with_depth",
+        "not in the paper: the node's condition indicators FM4 and NA4 (issue 9) increase as the crack grows on the housing sensor",
+        [("FM4", |d| d.fm4.mean), ("NA4", |d| d.na4.mean)],
+    )
+}
+
+/// The node's thresholds, derived on the gear body, applied to the housing signal: healthy
+/// windows never WARN, the mean reaches WARN by about 1 mm and ERROR by about 2 mm.
+pub fn node_thresholds_on_housing(housing: &HousingStudy, t: IndicatorThresholds) -> Claim {
+    let p = &housing.params;
+    let depths_mm: Vec<f64> = housing.depths.iter().map(|d| d.depth_m * 1e3).collect();
+    let fm4: Vec<f64> = housing.depths.iter().map(|d| d.fm4.mean).collect();
+    let na4: Vec<f64> = housing.depths.iter().map(|d| d.na4.mean).collect();
+    let healthy_fm4 = housing.fm4_proposed.healthy_max;
+    let healthy_na4 = housing.na4_proposed.healthy_max;
+    let healthy_ok = healthy_fm4 < t.fm4_warn && healthy_na4 < t.na4_warn;
+    // WARN when either indicator reaches its WARN value, as the node does.
+    let level_from = |fm4_level: f64, na4_level: f64| {
+        let a = crate::housing::reaches_from_mm(&depths_mm, &fm4, fm4_level);
+        let b = crate::housing::reaches_from_mm(&depths_mm, &na4, na4_level);
+        match (a, b) {
+            (Some(x), Some(y)) => Some(x.min(y)),
+            (x, y) => x.or(y),
+        }
+    };
+    let warn_from = level_from(t.fm4_warn, t.na4_warn);
+    let error_from = level_from(t.fm4_error, t.na4_error);
+    let (warn_mm, error_mm) = (p.warn_depth_m * 1e3, p.error_depth_m * 1e3);
+    // "About": within 0.5 mm of the intended depth.
+    let near = |v: Option<f64>, want: f64| v.is_some_and(|d| (d - want).abs() <= 0.5);
+    Claim {
+        id: "node_thresholds_on_housing",
+        paper: "not in the paper: the node's default thresholds (derived on the gear body) on the housing sensor (issue 9)",
+        criterion: format!(
+            "with FM4 WARN {} / ERROR {} and NA4 WARN {} / ERROR {}: no healthy window reaches WARN, the mean of the windows reaches WARN within 0.5 mm of {warn_mm} mm and ERROR within 0.5 mm of {error_mm} mm",
+            t.fm4_warn, t.fm4_error, t.na4_warn, t.na4_error
+        ),
+        holds: healthy_ok && near(warn_from, warn_mm) && near(error_from, error_mm),
+        finding: format!(
+            "largest healthy window FM4 {healthy_fm4:.3}, NA4 {healthy_na4:.3}; WARN from {} mm, ERROR from {} mm; proposed for the housing: FM4 WARN {:.3} / ERROR {:.3}, NA4 WARN {:.3} / ERROR {:.3}",
+            warn_from.map_or("no depth".into(), |d| format!("{d:.2}")),
+            error_from.map_or("no depth".into(), |d| format!("{d:.2}")),
+            housing.fm4_proposed.warn,
+            housing.fm4_proposed.error,
+            housing.na4_proposed.warn,
+            housing.na4_proposed.error
+        ),
+        evidence: json!({
+            "node_thresholds": t,
+            "healthy_run": housing.healthy,
+            "depth_mm": depths_mm,
+            "fm4_mean": fm4,
+            "na4_mean": na4,
+            "fm4_proposed": housing.fm4_proposed,
+            "na4_proposed": housing.na4_proposed,
+        }),
+    }
 }
 
 /// The simulated depths in mm and the indices of the healthy and the deepest one.

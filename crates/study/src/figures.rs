@@ -4,6 +4,7 @@
 
 use std::io::Write;
 
+use super::housing::{HousingDepth, HousingStudy, WindowStats};
 use super::plot::{Chart, Series};
 use super::reproduction::{DepthResponse, DepthStiffness, PolynomialFit, Reproduction, grid};
 use gearbox_sim_core::config::GearboxConfig;
@@ -139,6 +140,317 @@ pub fn figures(study: &Reproduction, config: &GearboxConfig) -> Vec<Figure> {
         fig13_sideband_zoom(study),
         fig14_rms_kurtosis(study),
     ]
+    .into_iter()
+    .chain(study.housing.as_ref().into_iter().flat_map(|h| {
+        [
+            housing_spectra(study, h),
+            housing_indicator_trends(study, h),
+        ]
+    }))
+    .collect()
+}
+
+/// Highest frequency of the housing spectra figure, Hz (the sensors' useful band).
+pub const HOUSING_SPECTRUM_MAX_HZ: f64 = 5000.0;
+
+/// The housing figure: housing sensor vs gear-body spectrum, healthy and at the spectrum
+/// depth, 0-5 kHz, and a zoom on the sidebands of the fundamental on the housing.
+fn housing_spectra(study: &Reproduction, h: &HousingStudy) -> Figure {
+    let healthy = &h.depths[h.index_of(0.0)];
+    let cracked = &h.depths[h.index_of(study.params.spectrum_depth_m)];
+    let top = HOUSING_SPECTRUM_MAX_HZ.min(healthy.sample_rate_hz / 2.0);
+    let mut charts = Vec::new();
+    for d in [healthy, cracked] {
+        let label = if d.depth_m == 0.0 {
+            "healthy, q0 = 0 mm".to_owned()
+        } else {
+            mm_label(d.depth_m)
+        };
+        charts.push(with_legend_room(
+            log_chart(
+                format!(
+                    "Housing: {} sensor y at the driver bearing (noise included) vs the driver gear body's y, {label}",
+                    h.sensor
+                ),
+                "amplitude of a_y [m/s^2]",
+                vec![
+                    spectrum_series(&d.gear_body_spectrum, 1.0, 0.0, top, "gear body (point samples)".into()),
+                    spectrum_series(&d.housing_spectrum, 1.0, 0.0, top, "housing sensor".into()),
+                ],
+                (0.0, top),
+            ),
+            0.25,
+        ));
+    }
+    let span_hz = (study.params.sideband_orders as f64 + 3.0) * study.shaft_frequency_hz;
+    let (lo, hi) = (
+        study.mesh_frequency_hz - span_hz,
+        study.mesh_frequency_hz + span_hz,
+    );
+    charts.push(with_legend_room(
+        log_chart(
+            format!(
+                "Housing sensor y around f_mesh = {} Hz: sidebands at +- k x {} Hz",
+                study.mesh_frequency_hz, study.shaft_frequency_hz
+            ),
+            "amplitude of a_y [m/s^2]",
+            vec![
+                spectrum_series(
+                    &cracked.housing_spectrum,
+                    1.0,
+                    lo,
+                    hi,
+                    mm_label(cracked.depth_m),
+                ),
+                spectrum_series(
+                    &healthy.housing_spectrum,
+                    1.0,
+                    lo,
+                    hi,
+                    "healthy, q0 = 0 mm".into(),
+                ),
+            ],
+            (lo, hi),
+        ),
+        0.2,
+    ));
+    let bins: Vec<usize> = (0..healthy.housing_spectrum.amplitudes.len())
+        .filter(|&k| healthy.housing_spectrum.frequency_hz(k) <= top + 1e-9)
+        .collect();
+    let column = |name: String, s: &AmplitudeSpectrum| {
+        Column::new(
+            name,
+            CellFormat::Scientific,
+            bins.iter().map(|&k| s.amplitudes[k]).collect(),
+        )
+    };
+    let table = Table {
+        file_name: "housing_spectra.csv".into(),
+        columns: vec![
+            Column::new(
+                "frequency_hz",
+                CellFormat::Abscissa,
+                bins.iter()
+                    .map(|&k| healthy.housing_spectrum.frequency_hz(k))
+                    .collect(),
+            ),
+            column(
+                depth_column("gear_body_accel_amplitude", 0.0, "mps2"),
+                &healthy.gear_body_spectrum,
+            ),
+            column(
+                depth_column("gear_body_accel_amplitude", cracked.depth_m, "mps2"),
+                &cracked.gear_body_spectrum,
+            ),
+            column(
+                depth_column("housing_accel_amplitude", 0.0, "mps2"),
+                &healthy.housing_spectrum,
+            ),
+            column(
+                depth_column("housing_accel_amplitude", cracked.depth_m, "mps2"),
+                &cracked.housing_spectrum,
+            ),
+        ],
+    };
+    Figure {
+        stem: "housing_spectra",
+        charts,
+        width_px: 1400,
+        height_px: 1200,
+        tables: vec![table],
+    }
+}
+
+/// Columns of `housing_indicators.csv`, in order.
+pub const HOUSING_COLUMNS: [&str; 25] = [
+    "depth_mm",
+    "paper_depth",
+    "windows",
+    "rms_mean_mps2",
+    "kurtosis_mean",
+    "fm4_mean",
+    "fm4_min",
+    "fm4_max",
+    "na4_mean",
+    "na4_min",
+    "na4_max",
+    "record_rms_mps2",
+    "record_kurtosis",
+    "h1_mps2",
+    "h2_mps2",
+    "h3_mps2",
+    "sb_h1_minus1_mps2",
+    "sb_h1_plus1_mps2",
+    "sideband_sum_mps2",
+    "sideband_sum_over_h1",
+    "gear_body_rms_mps2",
+    "gear_body_sideband_sum_over_h1",
+    "tsa_peak_offset_deg",
+    "tsa_peak_over_residual_rms",
+    "revolutions_peak_in_window_share",
+];
+
+/// `housing_indicators.csv`: one row per depth of the housing study ([`HOUSING_COLUMNS`]).
+pub fn housing_table(study: &Reproduction, h: &HousingStudy) -> Table {
+    let per = |f: &dyn Fn(&HousingDepth) -> f64| -> Vec<f64> { h.depths.iter().map(f).collect() };
+    let harmonic = |v: &[f64], n: usize| v.get(n).copied().unwrap_or(f64::NAN);
+    let values: [Vec<f64>; 25] = [
+        per(&|d| d.depth_m * 1e3),
+        per(&|d| f64::from(u8::from(study.is_paper_depth(d.depth_m)))),
+        per(&|d| d.windows as f64),
+        per(&|d| d.rms.mean),
+        per(&|d| d.kurtosis.mean),
+        per(&|d| d.fm4.mean),
+        per(&|d| d.fm4.min),
+        per(&|d| d.fm4.max),
+        per(&|d| d.na4.mean),
+        per(&|d| d.na4.min),
+        per(&|d| d.na4.max),
+        per(&|d| d.housing.rms),
+        per(&|d| d.housing.kurtosis),
+        per(&|d| harmonic(&d.housing.harmonics, 0)),
+        per(&|d| harmonic(&d.housing.harmonics, 1)),
+        per(&|d| harmonic(&d.housing.harmonics, 2)),
+        per(&|d| d.housing.first_sidebands[0]),
+        per(&|d| d.housing.first_sidebands[1]),
+        per(&|d| d.housing.sideband_sum),
+        per(&|d| d.housing.sideband_sum / harmonic(&d.housing.harmonics, 0)),
+        per(&|d| d.gear_body.rms),
+        per(&|d| d.gear_body.sideband_sum / harmonic(&d.gear_body.harmonics, 0)),
+        per(&|d| (d.impulse.tsa_peak_deg - d.impulse.cracked_entry_deg + 540.0) % 360.0 - 180.0),
+        per(&|d| d.impulse.tsa_peak_over_residual_rms),
+        per(&|d| d.impulse.revolutions_peak_in_window as f64 / d.impulse.revolutions.max(1) as f64),
+    ];
+    Table {
+        file_name: "housing_indicators.csv".into(),
+        columns: HOUSING_COLUMNS
+            .iter()
+            .zip(values)
+            .enumerate()
+            .map(|(i, (name, values))| {
+                let format = match i {
+                    0 => CellFormat::Depth,
+                    1 | 2 => CellFormat::Integer,
+                    _ => CellFormat::Scientific,
+                };
+                Column::new(*name, format, values)
+            })
+            .collect(),
+    }
+}
+
+/// Indicator trends against depth on the housing sensor: RMS, kurtosis, FM4 and NA4 (mean,
+/// min and max over the windows, with the monitor's and the proposed thresholds), sidebands.
+fn housing_indicator_trends(study: &Reproduction, h: &HousingStudy) -> Figure {
+    let points = |f: &dyn Fn(&HousingDepth) -> f64| -> Vec<(f64, f64)> {
+        h.depths.iter().map(|d| (d.depth_m * 1e3, f(d))).collect()
+    };
+    let top = h.depths.last().map_or(1.0, |d| d.depth_m * 1e3);
+    let level = |label: String, v: f64| Series {
+        label,
+        points: vec![(0.0, v), (top, v)],
+    };
+    let spread = |name: &str,
+                  pick: fn(&HousingDepth) -> WindowStats,
+                  node: Option<(f64, f64)>,
+                  proposed: (f64, f64)| {
+        let mut series = vec![
+            Series {
+                label: format!("{name}, mean of the windows"),
+                points: points(&|d| pick(d).mean),
+            },
+            Series {
+                label: "smallest window".into(),
+                points: points(&|d| pick(d).min),
+            },
+            Series {
+                label: "largest window".into(),
+                points: points(&|d| pick(d).max),
+            },
+        ];
+        if let Some((warn, error)) = node {
+            series.push(level(format!("node WARN {warn}"), warn));
+            series.push(level(format!("node ERROR {error}"), error));
+        }
+        series.push(level(
+            format!("proposed WARN {:.3}", proposed.0),
+            proposed.0,
+        ));
+        series.push(level(
+            format!("proposed ERROR {:.3}", proposed.1),
+            proposed.1,
+        ));
+        with_legend_room(
+            Chart::new(
+                &format!("Housing sensor: {name} against crack depth"),
+                "crack depth q0 [mm]",
+                &format!("{name} [-]"),
+                series,
+            ),
+            0.45,
+        )
+    };
+    let t = h.params.node_thresholds;
+    let charts = vec![
+        Chart::new(
+            "Housing sensor: RMS of the y acceleration against crack depth (mean of the windows)",
+            "crack depth q0 [mm]",
+            "RMS of a_y [m/s^2]",
+            vec![Series {
+                label: "housing".into(),
+                points: points(&|d| d.rms.mean),
+            }],
+        ),
+        Chart::new(
+            "Housing sensor: kurtosis of the y acceleration against crack depth (mean of the windows)",
+            "crack depth q0 [mm]",
+            "kurtosis of a_y [-]",
+            vec![Series {
+                label: "housing".into(),
+                points: points(&|d| d.kurtosis.mean),
+            }],
+        ),
+        spread(
+            "FM4",
+            |d| d.fm4,
+            t.map(|t| (t.fm4_warn, t.fm4_error)),
+            (h.fm4_proposed.warn, h.fm4_proposed.error),
+        ),
+        spread(
+            "NA4",
+            |d| d.na4,
+            t.map(|t| (t.na4_warn, t.na4_error)),
+            (h.na4_proposed.warn, h.na4_proposed.error),
+        ),
+        with_legend_room(
+            Chart::new(
+                &format!(
+                    "Sum of the sidebands n f_mesh +- k x {} Hz (n = 1..{}, k = 1..{}) over the fundamental",
+                    study.shaft_frequency_hz, study.params.harmonics, study.params.sideband_orders
+                ),
+                "crack depth q0 [mm]",
+                "sideband sum / f_mesh line [-]",
+                vec![
+                    Series {
+                        label: "housing sensor".into(),
+                        points: points(&|d| d.housing.sideband_sum / d.housing.harmonics[0]),
+                    },
+                    Series {
+                        label: "gear body".into(),
+                        points: points(&|d| d.gear_body.sideband_sum / d.gear_body.harmonics[0]),
+                    },
+                ],
+            ),
+            0.3,
+        ),
+    ];
+    Figure {
+        stem: "housing_indicator_trends",
+        charts,
+        width_px: 1400,
+        height_px: 1800,
+        tables: vec![housing_table(study, h)],
+    }
 }
 
 /// `reproduction.csv`: one row per simulated depth ([`SUMMARY_COLUMNS`]).
@@ -220,6 +532,14 @@ pub fn claims_document(study: &Reproduction, config: &GearboxConfig) -> serde_js
             "sideband_orders": study.params.sideband_orders,
             "signals": "driver (pinion) y displacement [m] and y acceleration [m/s^2], y along the line of action",
         },
+        "housing": study.housing.as_ref().map(|h| serde_json::json!({
+            "signal": format!("{} sensor at the driver bearing, y axis (noise, ADC), seed {}; gear body: the driver's point-sampled y acceleration of the same run", h.sensor, config.sensors.seed),
+            "windows_per_depth": h.params.windows,
+            "window_revolutions": config.features.window_revolutions,
+            "healthy_run": h.healthy,
+            "node_thresholds": h.params.node_thresholds,
+            "proposed_thresholds": { "fm4": h.fm4_proposed, "na4": h.na4_proposed },
+        })),
         "claims_holding": holding,
         "claims_checked": study.claims.len(),
         "claims": study.claims,

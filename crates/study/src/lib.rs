@@ -4,5 +4,6 @@
 
 pub mod claims;
 pub mod figures;
+pub mod housing;
 pub mod plot;
 pub mod reproduction;

@@ -20,6 +20,7 @@
 use serde::Serialize;
 
 pub use super::claims::Claim;
+use super::housing::{HousingStudy, HousingStudyParams, housing_study};
 
 use gearbox_sim_core::config::GearboxConfig;
 use gearbox_sim_core::physics::compliance::GaussRule;
@@ -54,6 +55,8 @@ pub struct ReproductionParams {
     pub sideband_orders: usize,
     /// Worker threads for the dynamics runs; 0 = as many as the machine has (default: 0).
     pub threads: usize,
+    /// The housing study run beside the paper's (default: its defaults); `None` skips it.
+    pub housing: Option<HousingStudyParams>,
 }
 
 impl Default for ReproductionParams {
@@ -68,6 +71,7 @@ impl Default for ReproductionParams {
             harmonics: 3,
             sideband_orders: 3,
             threads: 0,
+            housing: Some(HousingStudyParams::default()),
         }
     }
 }
@@ -96,6 +100,14 @@ pub enum ReproductionError {
         /// The physics error.
         #[source]
         source: PhysicsError,
+    },
+    /// The engine (housing study) failed.
+    #[error("crack depth {depth_m} m: {message}")]
+    Engine {
+        /// The depth being computed.
+        depth_m: f64,
+        /// The engine's error, formatted.
+        message: String,
     },
     /// A spectrum could not be computed or read.
     #[error("crack depth {depth_m} m: {source}")]
@@ -280,7 +292,7 @@ pub fn pair_contact_angle_deg(engine: &MeshStiffness) -> f64 {
 /// a gear pair whose bearings tie each gear to the ground (no housing) and of point samples of
 /// the gear body (no band-limiting filter states), whatever the configuration says about the
 /// housing and the band limit (`DynamicsParams::seed_model`; the other dynamics parameters stay
-/// the configuration's).
+/// the configuration's). The housing study ([`super::housing`]) runs the configured housing.
 pub fn config_at(config: &GearboxConfig, depth_m: f64) -> GearboxConfig {
     let mut at = config.clone();
     at.crack.depth_m = depth_m;
@@ -437,7 +449,7 @@ pub struct DepthResponse {
     pub accel_spectrum: AmplitudeSpectrum,
 }
 
-fn indicators(
+pub(super) fn indicators(
     samples: &[f64],
     spectrum: &AmplitudeSpectrum,
     mesh_hz: f64,
@@ -587,7 +599,9 @@ pub struct Reproduction {
     pub stiffness: Vec<DepthStiffness>,
     /// Response of every simulated depth (ascending, same order as `stiffness`).
     pub responses: Vec<DepthResponse>,
-    /// The paper's claims, checked.
+    /// The housing study (issue 9 item 7), unless skipped.
+    pub housing: Option<HousingStudy>,
+    /// The paper's claims, checked (then the housing study's).
     pub claims: Vec<Claim>,
 }
 
@@ -649,6 +663,11 @@ pub fn reproduce(
         Ok::<_, ReproductionError>((stiffness, response))
     })?;
     let (stiffness, responses) = results.into_iter().unzip();
+    let housing = params
+        .housing
+        .as_ref()
+        .map(|h| housing_study(config, &depths, params, h))
+        .transpose()?;
     let engine = engine_at(config, 0.0)?;
     let mut study = Reproduction {
         params: params.clone(),
@@ -657,6 +676,7 @@ pub fn reproduce(
         pair_contact_deg: pair_contact_angle_deg(&engine),
         stiffness,
         responses,
+        housing,
         claims: Vec::new(),
     };
     study.claims = super::claims::check_claims(&study);
