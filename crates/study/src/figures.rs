@@ -183,15 +183,29 @@ fn housing_spectra(study: &Reproduction, h: &HousingStudy) -> Figure {
         ));
     }
     let span_hz = (study.params.sideband_orders as f64 + 3.0) * study.shaft_frequency_hz;
-    let (lo, hi) = (
-        study.mesh_frequency_hz - span_hz,
-        study.mesh_frequency_hz + span_hz,
-    );
+    // Zoom on the harmonic whose sidebands on the housing are strongest at the spectrum depth.
+    let orders = study.params.sideband_orders as i32;
+    let sideband_sum = |n: usize| -> f64 {
+        (-orders..=orders)
+            .filter(|&k| k != 0)
+            .map(|k| {
+                let f =
+                    n as f64 * study.mesh_frequency_hz + f64::from(k) * study.shaft_frequency_hz;
+                cracked.housing_spectrum.amplitude_at(f).unwrap_or(0.0)
+            })
+            .sum()
+    };
+    let n = (1..=study.params.harmonics)
+        .filter(|&n| n as f64 * study.mesh_frequency_hz + span_hz <= top)
+        .max_by(|&a, &b| sideband_sum(a).total_cmp(&sideband_sum(b)))
+        .unwrap_or(1);
+    let centre = n as f64 * study.mesh_frequency_hz;
+    let (lo, hi) = (centre - span_hz, centre + span_hz);
     charts.push(with_legend_room(
         log_chart(
             format!(
-                "Housing sensor y around f_mesh = {} Hz: sidebands at +- k x {} Hz",
-                study.mesh_frequency_hz, study.shaft_frequency_hz
+                "Housing sensor y around {n} x f_mesh = {centre} Hz (the harmonic with the strongest sidebands): sidebands at +- k x {} Hz",
+                study.shaft_frequency_hz
             ),
             "amplitude of a_y [m/s^2]",
             vec![
@@ -512,7 +526,7 @@ pub fn claims_document(study: &Reproduction, config: &GearboxConfig) -> serde_js
     let holding = study.claims.iter().filter(|c| c.holds).count();
     serde_json::json!({
         "paper": "Nguyen et al. 2025, Front. Mech. Eng. 11:1682102, Sections 3.1-3.2, Figures 7-14",
-        "model": "corrected model of physics.md (potential energy + Sainsot fillet foundation, 6-DOF lumped model, fast integrator)",
+        "model": "corrected model of physics.md (potential energy + Sainsot fillet foundation, 6-DOF lumped model, fast integrator); Figures 7-14 on the seed's model (no housing, no band-limit states: point samples of the gear body), the housing study with the configured housing",
         "settings": {
             "paper_depths_mm": study.params.paper_depths_m.iter().map(|d| d * 1e3).collect::<Vec<_>>(),
             "all_depths_mm": study.depths_m().iter().map(|d| d * 1e3).collect::<Vec<_>>(),
