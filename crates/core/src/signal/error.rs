@@ -85,6 +85,15 @@ pub(crate) fn check_finite_pair(samples: &[f64], angles_rad: &[f64]) -> Result<(
 
 /// Checks that a slice holds only finite values.
 pub(crate) fn check_finite(values: &[f64], what: &'static str) -> Result<(), SignalError> {
+    // A branch-free pass first (it vectorises): a value is not finite when its exponent bits
+    // are all ones.
+    const EXPONENT: u64 = 0x7ff0_0000_0000_0000;
+    let any_non_finite = values
+        .iter()
+        .fold(false, |any, v| any | (v.to_bits() & EXPONENT == EXPONENT));
+    if !any_non_finite {
+        return Ok(());
+    }
     match values.iter().position(|v| !v.is_finite()) {
         Some(index) => Err(SignalError::NonFinite {
             what,

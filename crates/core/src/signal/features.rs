@@ -11,9 +11,9 @@ use super::error::{SignalError, check_finite_pair, check_increasing};
 use super::indicators::{
     RunNormalization, energy_ratio, fm0, fm4, m6a, m8a, sideband_index, sideband_level_factor,
 };
-use super::spectrum::{SpectralWindow, SpectrumAnalyzer};
+use super::spectrum::{LineSpectrum, SpectralLines, SpectralWindow, SpectrumAnalyzer};
 use super::stats::CentralMoments;
-use super::tsa::{band_envelope, decompose, time_synchronous_average};
+use super::tsa::{band_envelope, decompose, time_synchronous_average_of_checked};
 
 /// What to compute and how. Defaults describe the seed gear pair: the cracked driven gear
 /// (z = 25, 2400 rpm = 40 Hz) tracked, driver z = 30, 20 kHz sampling.
@@ -244,11 +244,13 @@ pub struct FeatureSet {
     pub tsa_revolutions: u32,
 }
 
-/// A validated configuration with its FFT planner (plans are made once and reused).
+/// A validated configuration with its FFT planner (plans are made once and reused) and the
+/// buffers of a window's spectrum (allocated once).
 #[derive(Debug)]
 pub struct FeatureContext {
     config: FeatureConfig,
     analyzer: SpectrumAnalyzer,
+    lines: LineSpectrum,
 }
 
 impl FeatureContext {
@@ -258,6 +260,7 @@ impl FeatureContext {
         Ok(Self {
             config,
             analyzer: SpectrumAnalyzer::new(),
+            lines: LineSpectrum::default(),
         })
     }
 
@@ -279,6 +282,18 @@ pub fn compute_features(
 ) -> Result<FeatureSet, SignalError> {
     check_finite_pair(samples, shaft_angles_rad)?;
     check_increasing(shaft_angles_rad, None)?;
+    compute_features_of_checked(samples, shaft_angles_rad, window_start_s, context, run)
+}
+
+/// [`compute_features`] of inputs already checked (equal lengths, finite values, strictly
+/// increasing angles), as the streaming extractor has them.
+pub(crate) fn compute_features_of_checked(
+    samples: &[f64],
+    shaft_angles_rad: &[f64],
+    window_start_s: f64,
+    context: &mut FeatureContext,
+    run: &mut RunNormalization,
+) -> Result<FeatureSet, SignalError> {
     let len = samples.len();
     if len < 4 {
         return Err(SignalError::TooFewSamples {
@@ -300,18 +315,31 @@ pub fn compute_features(
     let mesh_hz = f64::from(config.tracked_gear_teeth) * tracked_hz;
     let other_hz = mesh_hz / f64::from(config.other_gear_teeth);
 
-    let spectrum = analyzer.amplitude_spectrum(samples, fs, config.spectral_window)?;
+    // The lines come from one real FFT, amplitudes formed only where read; the envelope line
+    // reuses its bins (rectangular window) and reads its one bin directly (see
+    // `super::spectrum`: the same values as the whole-spectrum path, to rounding).
+    let spectrum = &mut context.lines;
+    analyzer.line_spectrum(samples, fs, config.spectral_window, spectrum)?;
+    let spectrum = &*spectrum;
     let mesh_harmonic_amplitudes = spectrum.mesh_harmonic_amplitudes(mesh_hz, harmonics)?;
     let sideband_amplitudes_tracked =
         spectrum.sideband_amplitudes(mesh_hz, tracked_hz, harmonics, orders)?;
     let sideband_amplitudes_other =
         spectrum.sideband_amplitudes(mesh_hz, other_hz, harmonics, orders)?;
     let sideband_energy_ratio = spectrum.sideband_energy_ratio(mesh_hz, tracked_hz, 1, orders)?;
-    let envelope_spectrum = analyzer.envelope_spectrum(samples, fs, config.spectral_window)?;
-    let envelope_tracked_shaft_amplitude = envelope_spectrum.amplitude_at(tracked_hz)?;
+    let envelope_tracked_shaft_amplitude = analyzer.envelope_line(
+        samples,
+        fs,
+        config.spectral_window,
+        tracked_hz,
+        Some(spectrum),
+    )?;
 
-    let tsa =
-        time_synchronous_average(samples, shaft_angles_rad, config.tsa_points_per_revolution)?;
+    let tsa = time_synchronous_average_of_checked(
+        samples,
+        shaft_angles_rad,
+        config.tsa_points_per_revolution,
+    )?;
     let parts = decompose(
         &tsa.average,
         mesh_order,

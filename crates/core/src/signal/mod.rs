@@ -31,7 +31,9 @@ pub mod window;
 pub use error::SignalError;
 pub use features::{FeatureConfig, FeatureContext, FeatureSet, compute_features};
 pub use indicators::{RunNormalization, RunNormalizedKurtosis};
-pub use spectrum::{AmplitudeSpectrum, SpectralWindow, SpectrumAnalyzer};
+pub use spectrum::{
+    AmplitudeSpectrum, LineSpectrum, SpectralLines, SpectralWindow, SpectrumAnalyzer,
+};
 pub use stats::CentralMoments;
 pub use tsa::{Tsa, TsaDecomposition, time_synchronous_average};
 pub use window::FeatureExtractor;

@@ -52,6 +52,16 @@ pub fn time_synchronous_average(
 ) -> Result<Tsa, SignalError> {
     check_finite_pair(samples, angles_rad)?;
     check_increasing(angles_rad, None)?;
+    time_synchronous_average_of_checked(samples, angles_rad, points_per_revolution)
+}
+
+/// [`time_synchronous_average`] of inputs already checked (equal lengths, finite, angles
+/// strictly increasing), as the feature extractor has them.
+pub(crate) fn time_synchronous_average_of_checked(
+    samples: &[f64],
+    angles_rad: &[f64],
+    points_per_revolution: usize,
+) -> Result<Tsa, SignalError> {
     if points_per_revolution < 2 {
         return Err(SignalError::InvalidConfig {
             field: "points_per_revolution",
@@ -78,12 +88,20 @@ pub fn time_synchronous_average(
     }
 
     let start_rad = angles_rad[0];
+    // j / P, the same for every revolution.
+    let fractions: Vec<f64> = (0..points_per_revolution)
+        .map(|j| j as f64 / points_per_revolution as f64)
+        .collect();
     let mut average = vec![0.0; points_per_revolution];
     let mut interval = 0; // angles_rad[interval] <= target < angles_rad[interval + 1]
     for revolution in 0..revolutions {
-        for (j, sum) in average.iter_mut().enumerate() {
-            let turns = revolution as f64 + j as f64 / points_per_revolution as f64;
-            let target_rad = start_rad + TAU * turns;
+        let whole_turns = revolution as f64;
+        for (sum, &fraction) in average.iter_mut().zip(&fractions) {
+            let target_rad = start_rad + TAU * (whole_turns + fraction);
+            // One step without a branch (the usual advance is 0 or 1 sample per point, in an
+            // irregular pattern a branch would mispredict), then any further steps.
+            interval +=
+                usize::from((interval + 2 < len) & (angles_rad[interval + 1] <= target_rad));
             while interval + 2 < len && angles_rad[interval + 1] <= target_rad {
                 interval += 1;
             }
@@ -103,13 +121,23 @@ pub fn time_synchronous_average(
 /// Value at fractional index `position` of the cubic through the 4 samples around it.
 fn cubic_lagrange(samples: &[f64], position: f64) -> f64 {
     let last_start = samples.len() - 4;
-    let start = ((position.floor() as isize - 1).max(0) as usize).min(last_start);
+    // floor(position); truncation is the same for the non-negative positions of the TSA and
+    // avoids a library call.
+    let whole = if position >= 0.0 {
+        position as isize
+    } else {
+        position.floor() as isize
+    };
+    let start = ((whole - 1).max(0) as usize).min(last_start);
     let t = position - start as f64;
     let (t0, t1, t2, t3) = (t, t - 1.0, t - 2.0, t - 3.0);
-    let w0 = -t1 * t2 * t3 / 6.0;
-    let w1 = t0 * t2 * t3 / 2.0;
-    let w2 = -t0 * t1 * t3 / 2.0;
-    let w3 = t0 * t1 * t2 / 6.0;
+    // 1/6 as a product: a division per weight would be the loop's bottleneck (the weights
+    // differ from t0 t1 t2 / 6 by rounding only).
+    const SIXTH: f64 = 1.0 / 6.0;
+    let w0 = -t1 * t2 * t3 * SIXTH;
+    let w1 = t0 * t2 * t3 * 0.5;
+    let w2 = -t0 * t1 * t3 * 0.5;
+    let w3 = t0 * t1 * t2 * SIXTH;
     let s = &samples[start..start + 4];
     w0 * s[0] + w1 * s[1] + w2 * s[2] + w3 * s[3]
 }

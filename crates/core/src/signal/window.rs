@@ -2,12 +2,12 @@
 //! [`FeatureSet`] per complete window.
 //!
 //! Window k starts at stream sample k * hop and holds `window_len` samples; its features are
-//! exactly [`compute_features`] of that slice with window_start_s = t_first + k hop / fs, with
+//! exactly [`super::compute_features`] of that slice with window_start_s = t_first + k hop / fs, with
 //! the NA4/NB4 run state carried from window to window. The buffers are allocated once;
 //! pushing samples never allocates (only a completed window allocates its result).
 
 use super::error::{SignalError, check_finite_pair, check_increasing};
-use super::features::{FeatureConfig, FeatureContext, FeatureSet, compute_features};
+use super::features::{FeatureConfig, FeatureContext, FeatureSet, compute_features_of_checked};
 use super::indicators::RunNormalization;
 
 /// Turns chunks of samples of any size into per-window features.
@@ -125,7 +125,8 @@ impl FeatureExtractor {
     fn emit_window(&mut self) -> Result<FeatureSet, SignalError> {
         let window_start_s = self.first_sample_time_s
             + self.buffer_start_index as f64 / self.context.config().sample_rate_hz;
-        compute_features(
+        // Every sample and angle was checked when pushed (also across chunks).
+        compute_features_of_checked(
             &self.samples,
             &self.angles_rad,
             window_start_s,

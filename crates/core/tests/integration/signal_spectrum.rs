@@ -3,8 +3,10 @@
 
 use std::f64::consts::TAU;
 
-use gearbox_sim_core::signal::SpectralWindow;
-use gearbox_sim_core::signal::SpectrumAnalyzer;
+use gearbox_sim_core::signal::{
+    FeatureConfig, FeatureContext, LineSpectrum, RunNormalization, SpectralLines, SpectralWindow,
+    SpectrumAnalyzer, compute_features,
+};
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rustfft::num_complex::Complex64;
@@ -186,4 +188,182 @@ fn envelope_matches_naive_analytic_signal() {
         // The real part of the analytic signal is the centred record itself.
         assert!((z.re - centred[n]).abs() < 1e-12);
     }
+}
+
+// The line path (one real FFT, amplitudes formed where read) gives every bin's amplitude of the
+// whole-spectrum path (complex FFT, checked against the naive DFT above) to rounding, for even,
+// odd and power-of-two lengths and both windows.
+#[test]
+fn line_spectrum_matches_the_whole_spectrum() {
+    let mut analyzer = SpectrumAnalyzer::new();
+    let mut lines = LineSpectrum::default();
+    for (seed, len) in [(1, 16_000), (2, 1001), (3, 1024), (4, 2)] {
+        let x: Vec<f64> = random_signal(seed, len).iter().map(|v| v + 9.81).collect();
+        for window in [SpectralWindow::Rectangular, SpectralWindow::Hann] {
+            let whole = analyzer.amplitude_spectrum(&x, 20_000.0, window).unwrap();
+            analyzer
+                .line_spectrum(&x, 20_000.0, window, &mut lines)
+                .unwrap();
+            assert_eq!(lines.bins.len(), whole.amplitudes.len());
+            assert_eq!(SpectralLines::nyquist_hz(&lines), whole.nyquist_hz());
+            let scale = whole.amplitudes.iter().copied().fold(0.0, f64::max);
+            for (k, &a) in whole.amplitudes.iter().enumerate() {
+                let b = lines.bin_amplitude(k);
+                assert!(
+                    (a - b).abs() <= 1e-12 * scale,
+                    "{len} {window:?} bin {k}: {a} {b}"
+                );
+            }
+            let f = whole.frequency_hz(whole.amplitudes.len() - 1);
+            assert_eq!(lines.amplitude_at(f).unwrap(), lines.bin_amplitude(len / 2));
+            assert!(lines.amplitude_at(f + whole.bin_width_hz).is_err());
+            assert!(lines.amplitude_at(-whole.bin_width_hz).is_err());
+        }
+    }
+    assert!(
+        analyzer
+            .line_spectrum(&[1.0], 1.0, SpectralWindow::Rectangular, &mut lines)
+            .is_err()
+    );
+}
+
+// The envelope line (Hilbert transform from an inverse real FFT, one bin by direct DFT) equals
+// the envelope spectrum's line, to rounding: on the AM carrier (Bedrosian: m A at fm) and on
+// random records with an offset, at several lines, both windows, with and without reusing the
+// record's own rectangular spectrum, even and odd lengths.
+#[test]
+fn envelope_line_matches_the_envelope_spectrum() {
+    let (fs, fc, fm, amplitude, depth) = (20_000.0, 1000.0, 40.0, 2.0, 0.3);
+    let carrier: Vec<f64> = (0..16_000)
+        .map(|n| {
+            let t = n as f64 / fs;
+            amplitude * (1.0 + depth * (TAU * fm * t).cos()) * (TAU * fc * t).cos()
+        })
+        .collect();
+    let mut analyzer = SpectrumAnalyzer::new();
+    let line = analyzer
+        .envelope_line(&carrier, fs, SpectralWindow::Rectangular, fm, None)
+        .unwrap();
+    assert!((line - depth * amplitude).abs() < 1e-9, "{line}");
+    let records = [
+        carrier,
+        random_signal(7, 16_000).iter().map(|v| v + 3.0).collect(),
+        random_signal(8, 999),
+        random_signal(9, 1000),
+    ];
+    let mut lines = LineSpectrum::default();
+    for x in &records {
+        for window in [SpectralWindow::Rectangular, SpectralWindow::Hann] {
+            let whole = analyzer.envelope_spectrum(x, fs, window).unwrap();
+            // Rounding is relative to the envelope's size: its mean, the DC line.
+            let scale = whole.amplitudes[0];
+            analyzer
+                .line_spectrum(x, fs, SpectralWindow::Rectangular, &mut lines)
+                .unwrap();
+            let last_hz = whole.frequency_hz(whole.amplitudes.len() - 1);
+            for f in [fm, 20.0, 1000.0, 1234.5, last_hz] {
+                let expected = whole.amplitude_at(f).unwrap();
+                for reuse in [None, Some(&lines)] {
+                    let got = analyzer.envelope_line(x, fs, window, f, reuse).unwrap();
+                    assert!(
+                        (got - expected).abs() <= 1e-10 * scale,
+                        "{} {window:?} {f} Hz: {got} vs {expected}",
+                        x.len()
+                    );
+                }
+            }
+            assert!(
+                analyzer
+                    .envelope_line(x, fs, window, last_hz + whole.bin_width_hz, None)
+                    .is_err()
+            );
+        }
+    }
+}
+
+// The features read from the line path equal those read from the whole spectra of the window
+// and of its envelope, to rounding (the extractor's fast path against the reference path).
+#[test]
+fn feature_lines_match_the_whole_spectrum_path() {
+    let config = FeatureConfig::default();
+    let (fs, shaft_hz) = (
+        config.sample_rate_hz,
+        config.nominal_tracked_shaft_frequency_hz,
+    );
+    let len = config.window_len();
+    let angles: Vec<f64> = (0..len).map(|n| TAU * shaft_hz * n as f64 / fs).collect();
+    let noise = random_signal(11, len);
+    let x: Vec<f64> = angles
+        .iter()
+        .zip(&noise)
+        .map(|(&theta, v)| {
+            9.81 + (25.0 * theta).cos()
+                + 0.4 * (50.0 * theta + 0.3).cos()
+                + 0.05 * (26.0 * theta).cos()
+                + (-((theta - 1.0).rem_euclid(TAU) / 0.02).powi(2)).exp()
+                + 0.1 * v
+        })
+        .collect();
+    let mut context = FeatureContext::new(config.clone()).unwrap();
+    let features = compute_features(
+        &x,
+        &angles,
+        0.0,
+        &mut context,
+        &mut RunNormalization::default(),
+    )
+    .unwrap();
+    let mut analyzer = SpectrumAnalyzer::new();
+    let spectrum = analyzer
+        .amplitude_spectrum(&x, fs, config.spectral_window)
+        .unwrap();
+    let envelope = analyzer
+        .envelope_spectrum(&x, fs, config.spectral_window)
+        .unwrap();
+    let (mesh_hz, tracked_hz, other_hz) = (
+        features.mesh_frequency_hz,
+        features.tracked_shaft_frequency_hz,
+        features.other_shaft_frequency_hz,
+    );
+    let close = |a: &[f64], b: &[f64], what: &str| {
+        assert_eq!(a.len(), b.len());
+        for (x, y) in a.iter().zip(b) {
+            assert!(
+                (x - y).abs() <= 1e-9 * y.abs().max(1e-6),
+                "{what}: {x} vs {y}"
+            );
+        }
+    };
+    close(
+        &features.mesh_harmonic_amplitudes,
+        &spectrum.mesh_harmonic_amplitudes(mesh_hz, 3).unwrap(),
+        "mesh harmonics",
+    );
+    close(
+        &features.sideband_amplitudes_tracked,
+        &spectrum
+            .sideband_amplitudes(mesh_hz, tracked_hz, 3, 3)
+            .unwrap(),
+        "tracked sidebands",
+    );
+    close(
+        &features.sideband_amplitudes_other,
+        &spectrum
+            .sideband_amplitudes(mesh_hz, other_hz, 3, 3)
+            .unwrap(),
+        "other sidebands",
+    );
+    close(
+        &[features.sideband_energy_ratio],
+        &[spectrum
+            .sideband_energy_ratio(mesh_hz, tracked_hz, 1, 3)
+            .unwrap()],
+        "SER",
+    );
+    close(
+        &[features.envelope_tracked_shaft_amplitude],
+        &[envelope.amplitude_at(tracked_hz).unwrap()],
+        "envelope line",
+    );
+    assert!((features.mesh_harmonic_amplitudes[0] - 1.0).abs() < 1e-2);
 }
