@@ -1,7 +1,8 @@
 //! Re-timing of the model's samples onto a sensor's clock: when sensors are fitted, their
 //! output data rate need not be the model's (the IIS3DWB's 26.667 kHz against 20 kHz), so a
 //! row per sensor sample takes the model sample interpolated at that instant
-//! ([`super::interpolate_sample`]). Without sensors the model samples pass unchanged.
+//! ([`super::interpolate_sample`], and here the housing and band-limited values it leaves at
+//! the earlier sample: [`interpolate_row`]). Without sensors the model samples pass unchanged.
 
 use std::collections::VecDeque;
 
@@ -66,7 +67,7 @@ impl SensorClock {
         let model = if w.abs() < SAME_INSTANT {
             *a
         } else {
-            interpolate_sample(a, b, w)
+            interpolate_row(a, b, w)
         };
         sensors.extend(
             self.fitted
@@ -74,6 +75,58 @@ impl SensorClock {
                 .filter_map(|side| self.sensors[side.index()].pop_front()),
         );
         Some(model)
+    }
+}
+
+/// The model sample at weight `w` between `a` and `b`: [`interpolate_sample`], with the housing
+/// and band-limited values (which it takes from `a`) linearly interpolated too, so that every
+/// continuous CSV column is interpolated the same way.
+pub fn interpolate_row(a: &DynamicsSample, b: &DynamicsSample, w: f64) -> DynamicsSample {
+    let mix = |x: f64, y: f64| x + (y - x) * w;
+    let mix2 = |x: [f64; 2], y: [f64; 2]| [mix(x[0], y[0]), mix(x[1], y[1])];
+    let mix22 = |x: [[f64; 2]; 2], y: [[f64; 2]; 2]| [mix2(x[0], y[0]), mix2(x[1], y[1])];
+    DynamicsSample {
+        housing_rigid_displacement_m: mix2(
+            a.housing_rigid_displacement_m,
+            b.housing_rigid_displacement_m,
+        ),
+        housing_rigid_velocity_mps: mix2(
+            a.housing_rigid_velocity_mps,
+            b.housing_rigid_velocity_mps,
+        ),
+        housing_point_displacement_m: mix22(
+            a.housing_point_displacement_m,
+            b.housing_point_displacement_m,
+        ),
+        housing_point_accel_mps2: mix22(a.housing_point_accel_mps2, b.housing_point_accel_mps2),
+        bearing_forces_n: std::array::from_fn(|i| {
+            mix(a.bearing_forces_n[i], b.bearing_forces_n[i])
+        }),
+        band_limited_driver_displacement_m: mix2(
+            a.band_limited_driver_displacement_m,
+            b.band_limited_driver_displacement_m,
+        ),
+        band_limited_driven_displacement_m: mix2(
+            a.band_limited_driven_displacement_m,
+            b.band_limited_driven_displacement_m,
+        ),
+        band_limited_driver_accel_mps2: mix2(
+            a.band_limited_driver_accel_mps2,
+            b.band_limited_driver_accel_mps2,
+        ),
+        band_limited_driven_accel_mps2: mix2(
+            a.band_limited_driven_accel_mps2,
+            b.band_limited_driven_accel_mps2,
+        ),
+        band_limited_housing_displacement_m: mix22(
+            a.band_limited_housing_displacement_m,
+            b.band_limited_housing_displacement_m,
+        ),
+        band_limited_housing_accel_mps2: mix22(
+            a.band_limited_housing_accel_mps2,
+            b.band_limited_housing_accel_mps2,
+        ),
+        ..interpolate_sample(a, b, w)
     }
 }
 
@@ -137,6 +190,36 @@ mod tests {
         assert!((third.mesh_force_n - 5.0).abs() < 1e-9);
         // No sensor sample left: wait for the next block.
         assert_eq!(clock.next_row(&mut sensors), None);
+    }
+
+    // Every continuous value a CSV column shows is interpolated, the housing and band-limited
+    // ones included.
+    #[test]
+    fn housing_and_band_limited_values_are_interpolated_too() {
+        let a = DynamicsSample {
+            housing_point_accel_mps2: [[2.0, 4.0], [6.0, 8.0]],
+            band_limited_driver_accel_mps2: [10.0, -10.0],
+            band_limited_housing_displacement_m: [[1.0, 1.0], [1.0, 1.0]],
+            bearing_forces_n: [100.0; 4],
+            ..model(0.0, 0.0)
+        };
+        let b = DynamicsSample {
+            housing_point_accel_mps2: [[4.0, 8.0], [12.0, 16.0]],
+            band_limited_driver_accel_mps2: [20.0, -20.0],
+            band_limited_housing_displacement_m: [[3.0, 3.0], [3.0, 3.0]],
+            bearing_forces_n: [200.0; 4],
+            ..model(0.1, 1.0)
+        };
+        let mid = interpolate_row(&a, &b, 0.5);
+        assert_eq!(mid.housing_point_accel_mps2, [[3.0, 6.0], [9.0, 12.0]]);
+        assert_eq!(mid.band_limited_driver_accel_mps2, [15.0, -15.0]);
+        assert_eq!(
+            mid.band_limited_housing_displacement_m,
+            [[2.0, 2.0], [2.0, 2.0]]
+        );
+        assert_eq!(mid.bearing_forces_n, [150.0; 4]);
+        assert_eq!(mid.mesh_force_n, 0.5);
+        assert_eq!(interpolate_row(&a, &b, 0.0), a);
     }
 
     #[test]
