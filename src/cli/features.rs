@@ -34,7 +34,8 @@ pub struct FeaturesArgs {
     /// Input CSV with a header row and a `t_s` column.
     #[arg(long, value_name = "FILE")]
     input: PathBuf,
-    /// The signal column (default: `sensor_driver_accel_y_mps2`, else `driver_accel_y_mps2`).
+    /// The signal column (default: the first present of `sensor_driver_accel_y_mps2`,
+    /// `driver_accel_y_mps2` (band-limited), `driver_point_accel_y_mps2`).
     #[arg(long, value_name = "NAME")]
     column: Option<String>,
     /// Output format.
@@ -126,11 +127,15 @@ pub fn run(args: &FeaturesArgs, out: &mut dyn Write) -> Result<(), FeaturesComma
     let time_col = find("t_s").ok_or_else(|| input_err("no `t_s` column".into()))?;
     let signal_name = match &args.column {
         Some(name) => name.clone(),
-        None => ["sensor_driver_accel_y_mps2", "driver_accel_y_mps2"]
-            .into_iter()
-            .find(|n| find(n).is_some())
-            .ok_or_else(|| input_err("no default signal column; name one with --column".into()))?
-            .to_owned(),
+        None => [
+            "sensor_driver_accel_y_mps2",
+            "driver_accel_y_mps2",
+            "driver_point_accel_y_mps2",
+        ]
+        .into_iter()
+        .find(|n| find(n).is_some())
+        .ok_or_else(|| input_err("no default signal column; name one with --column".into()))?
+        .to_owned(),
     };
     let signal_col =
         find(&signal_name).ok_or_else(|| input_err(format!("no column `{signal_name}`")))?;

@@ -1,6 +1,7 @@
 //! `gearbox_sim simulate`: the time response of the gear pair as CSV.
 //!
-//! Contract: CSV with a header row ([`COLUMNS`](gearbox_sim_core::sim::csv::COLUMNS)), one row per output sample after the settling
+//! Contract: CSV with a header row (the columns follow the configuration:
+//! [`CsvLayout`](gearbox_sim_core::sim::csv::CsvLayout)), one row per output sample after the settling
 //! time, on stdout or into `--out`; diagnostics and progress on stderr. The same inputs give
 //! byte-identical output. Bad flags or values: a message naming the flag, exit code 2, nothing
 //! on stdout. Memory stays flat: samples are produced and written in 10 ms batches.
@@ -25,7 +26,7 @@ use gearbox_sim_core::scenario::{
 };
 use gearbox_sim_core::signal::{SpectralWindow, SpectrumAnalyzer};
 use gearbox_sim_core::sim::Gearbox;
-use gearbox_sim_core::sim::csv::{CsvRow, CsvWriter};
+use gearbox_sim_core::sim::csv::{CsvLayout, CsvRow, CsvWriter, PipelinedCsvWriter};
 use gearbox_sim_core::sim::offline::OfflineRun;
 use gearbox_sim_core::sim::sink::Sink;
 use gearbox_sim_ros::recording::{
@@ -520,6 +521,21 @@ impl PlotBuffer {
     }
 }
 
+/// Where the CSV goes: a file through the pipelined writer, stdout directly.
+enum CsvOut<'a> {
+    File(PipelinedCsvWriter),
+    Stdout(CsvWriter<Box<dyn Write + 'a>>),
+}
+
+impl CsvOut<'_> {
+    fn write(&mut self, row: &CsvRow<'_>) -> std::io::Result<()> {
+        match self {
+            CsvOut::File(csv) => csv.write(row),
+            CsvOut::Stdout(csv) => csv.write(row),
+        }
+    }
+}
+
 /// Runs the command.
 pub fn run(args: &SimulateArgs, out: &mut dyn Write) -> Result<(), SimulateCommandError> {
     let plan = plan(args)?;
@@ -563,15 +579,19 @@ pub fn run(args: &SimulateArgs, out: &mut dyn Write) -> Result<(), SimulateComma
         ),
         None => None,
     };
-    // With a bag, CSV only into an explicit --out.
-    let mut csv: Option<CsvWriter<Box<dyn Write + '_>>> = match &args.out {
+    // With a bag, CSV only into an explicit --out. A file is formatted and written on a thread
+    // of its own, beside the simulation (the same bytes).
+    let layout = CsvLayout::for_config(&plan.config, &fitted);
+    let mut csv: Option<CsvOut<'_>> = match &args.out {
         Some(path) => {
-            let file: Box<dyn Write> =
-                Box::new(std::io::BufWriter::new(std::fs::File::create(path)?));
-            Some(CsvWriter::new(file, &fitted)?)
+            let file = std::io::BufWriter::new(std::fs::File::create(path)?);
+            Some(CsvOut::File(PipelinedCsvWriter::new(file, layout)?))
         }
         None if recorder.is_some() => None,
-        None => Some(CsvWriter::new(Box::new(out) as Box<dyn Write>, &fitted)?),
+        None => Some(CsvOut::Stdout(CsvWriter::new(
+            Box::new(out) as Box<dyn Write>,
+            layout,
+        )?)),
     };
     let mut plot = args.plot.as_ref().map(|_| PlotBuffer {
         time: Vec::new(),
@@ -605,8 +625,14 @@ pub fn run(args: &SimulateArgs, out: &mut dyn Write) -> Result<(), SimulateComma
             }
         },
     )?;
-    if let Some(csv) = csv {
-        Sink::finish(csv)?;
+    match csv {
+        Some(CsvOut::File(csv)) => {
+            Sink::finish(csv)?;
+        }
+        Some(CsvOut::Stdout(csv)) => {
+            Sink::finish(csv)?;
+        }
+        None => {}
     }
     if let Some(bar) = progress {
         bar.finish_and_clear();

@@ -102,7 +102,7 @@ fn features_of_a_simulated_recording() {
         "--window-revolutions",
         "8",
         "--column",
-        "driver_accel_y_mps2",
+        "driver_point_accel_y_mps2",
         "--shaft-hz",
         "40",
         "--angle-column",

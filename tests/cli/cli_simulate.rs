@@ -29,14 +29,15 @@ fn csv_has_the_contract_columns_and_one_row_per_sample() {
     let header: Vec<&str> = lines.next().expect("header").split(',').collect();
     for column in [
         "t_s",
-        "driver_x_m",
-        "driver_y_m",
-        "driven_x_m",
-        "driven_y_m",
-        "driver_accel_x_mps2",
-        "driver_accel_y_mps2",
-        "driven_accel_x_mps2",
-        "driven_accel_y_mps2",
+        "driver_point_x_m",
+        "driver_point_y_m",
+        "driven_point_x_m",
+        "driven_point_y_m",
+        "driver_point_vel_y_mps",
+        "driver_point_accel_x_mps2",
+        "driver_point_accel_y_mps2",
+        "driven_point_accel_x_mps2",
+        "driven_point_accel_y_mps2",
         "mesh_deflection_m",
         "mesh_force_n",
         "k_mesh_n_per_m",
@@ -47,6 +48,14 @@ fn csv_has_the_contract_columns_and_one_row_per_sample() {
         "load_torque_nm",
     ] {
         assert!(header.contains(&column), "missing column {column}");
+    }
+    // At the defaults the model is not band-limited: no measured column under a plain name.
+    for column in [
+        "driver_accel_y_mps2",
+        "driver_x_m",
+        "driver_bearing_accel_y_mps2",
+    ] {
+        assert!(!header.contains(&column), "{column} without band-limiting");
     }
     let rows: Vec<Vec<f64>> = lines
         .map(|l| l.split(',').map(|v| v.parse().expect("number")).collect())
@@ -100,7 +109,7 @@ fn reference_and_fast_agree_through_the_cli() {
             .collect();
         let i = header
             .iter()
-            .position(|c| c == "driver_accel_y_mps2")
+            .position(|c| c == "driver_point_accel_y_mps2")
             .expect("column");
         lines
             .map(|l| l.split(',').nth(i).expect("cell").parse().expect("number"))
@@ -111,6 +120,70 @@ fn reference_and_fast_agree_through_the_cli() {
     for (a, b) in f.iter().zip(&r) {
         assert!((a - b).abs() < 1e-8 * scale);
     }
+}
+
+/// Column `name` of a CSV text.
+fn csv_column(text: &str, name: &str) -> Vec<f64> {
+    let mut lines = text.lines();
+    let header: Vec<&str> = lines.next().expect("header").split(',').collect();
+    let i = header
+        .iter()
+        .position(|c| *c == name)
+        .unwrap_or_else(|| panic!("no column {name} in {header:?}"));
+    lines
+        .map(|l| l.split(',').nth(i).expect("cell").parse().expect("number"))
+        .collect()
+}
+
+// Issue 9 items 3 and 6: with the housing and band-limiting on, the plain names carry the
+// band-limited values, the point samples stay under `point` names, the gear-body accelerations
+// stay, and the housing has its columns per bearing and axis plus the bearing forces.
+#[test]
+fn housing_and_band_limited_columns_follow_the_configuration() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let params = dir.path().join("housing.yaml");
+    std::fs::write(
+        &params,
+        "/**:\n  ros__parameters:\n    housing:\n      enabled: true\n    band_limit:\n      enabled: true\n",
+    )
+    .expect("written");
+    let out = simulate(&["--params-file", params.to_str().expect("utf-8")]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let text = String::from_utf8(out.stdout).expect("utf-8");
+    let header: Vec<&str> = text.lines().next().expect("header").split(',').collect();
+    assert_eq!(header.len(), 55, "{header:?}");
+    for location in ["driver_bearing", "driven_bearing"] {
+        for axis in ["x", "y"] {
+            for column in [
+                format!("{location}_{axis}_m"),
+                format!("{location}_accel_{axis}_mps2"),
+                format!("{location}_point_{axis}_m"),
+                format!("{location}_point_accel_{axis}_mps2"),
+                format!("{location}_force_{axis}_n"),
+            ] {
+                assert!(header.contains(&column.as_str()), "missing {column}");
+            }
+        }
+    }
+    let rows = csv_column(&text, "t_s").len();
+    assert_eq!(rows, 400);
+    // Band-limited and point-sampled gear-body accelerations are different signals of the
+    // same size (the point samples alias the content above 10 kHz into the band).
+    let rms = |v: &[f64]| (v.iter().map(|x| x * x).sum::<f64>() / v.len() as f64).sqrt();
+    let banded = csv_column(&text, "driver_accel_y_mps2");
+    let point = csv_column(&text, "driver_point_accel_y_mps2");
+    assert_ne!(banded, point);
+    assert!(rms(&banded) > 0.0 && rms(&point) > rms(&banded));
+    // The housing moves far less than the gear body, and it does move.
+    let housing = csv_column(&text, "driver_bearing_accel_y_mps2");
+    assert!(rms(&housing) > 0.0 && rms(&housing) < rms(&banded));
+    // The bearing forces carry the mean mesh force: their y components are not zero.
+    let force = csv_column(&text, "driver_bearing_force_y_n");
+    assert!(force.iter().all(|f| f.abs() > 1.0));
 }
 
 #[test]

@@ -9,8 +9,10 @@
 //! them. Issue 13 added the `spectrum` topic (the bag and the dataset manifest that hashes the
 //! run bags changed); issue 9's I/O side made the simulator status report clipping, the IMU topic
 //! 5 kHz through an 8th-order filter and the dataset tables gain clipping and location columns
-//! (bag and manifest again). The stiffness, simulate and reproduce files at the defaults are
-//! still those of 4c7b0d1. The housing and band-limited outputs (issue 9) are off by default
+//! (bag and manifest again). The stiffness and reproduce files at the defaults are still those of
+//! 4c7b0d1. Issue 10/9 (branch bench10) changed every simulate CSV on purpose: the columns follow
+//! the configuration (point samples under `point` names, band-limited and housing columns when
+//! on) and the numbers are zmij's shortest round-trip form (`0.0`, `1e-7`) instead of `{:e}`. The housing and band-limited outputs (issue 9) are off by default
 //! until the pipeline keeps real time with them; [`EXPECTED_HOUSING`] pins the outputs with both
 //! on.
 
@@ -246,8 +248,9 @@ fn outputs(dir: &Path, housing: bool) -> Vec<(String, String)> {
     hashes
 }
 
-/// The defaults (the seed's model: no housing, point samples). Stiffness, simulate and reproduce
-/// files as recorded at 4c7b0d1; the bag and dataset manifest re-recorded (see the module docs).
+/// The defaults (the seed's model: no housing, point samples). Stiffness and reproduce files as
+/// recorded at 4c7b0d1; the simulate CSVs, the bag and the dataset manifest re-recorded (see the
+/// module docs).
 const EXPECTED: &[(&str, &str)] = &[
     (
         "stiffness.csv",
@@ -255,15 +258,15 @@ const EXPECTED: &[(&str, &str)] = &[
     ),
     (
         "simulate_model.csv",
-        "a54710d0c3797ed5a358bf52acaf15c5e7058a29b969efbaa789ca35894638a9",
+        "8bc2d985427da0776b4f0ffc7b9c351628b6a8c189f45041f626ad75a11d2f08",
     ),
     (
         "simulate_sensor.csv",
-        "90e4840cd07450e4a5dc433c4204042f8fda15df94405074f5998d41516a561a",
+        "acc51eea0a762e5be963a5f8865778a7b9e693d996e8de1d42bdf0147d03dd07",
     ),
     (
         "simulate_inputs.csv",
-        "8de1eeec2c8ec8a19f9db9957e2f8de73411c4e6d65a8d2cc72fc5bbdf1b5767",
+        "25f32aada860e7d37805d78938059297e08a11cc58cf010f7bd5d99892685186",
     ),
     (
         "bag/metadata.yaml",
@@ -315,15 +318,15 @@ const EXPECTED_HOUSING: &[(&str, &str)] = &[
     ),
     (
         "simulate_model.csv",
-        "dcc9f5bc8c771fcdc060ee87efaf5a20c3c112f14d894a9d26b490d4f6c41634",
+        "bb3a798a985b9b3604b22f3cc5456f167c71f2c7be10fa09facdace62ea6b4bc",
     ),
     (
         "simulate_sensor.csv",
-        "be93c273e1f40a7961c9ed2d510a01f06c010c68c7f83445a943c6b7669ea34d",
+        "ac4ec7a89c0299202c3f229e12b9df785b41035db1c5e3553c8b9a1a387ead39",
     ),
     (
         "simulate_inputs.csv",
-        "94b4cae17cc35050035bfdf7700bac02fddaf0ac04c3617da6aeddcfc54cd7df",
+        "0d7fbd735a0088c7c414e36b6a5b94713b0e0ad7b82a33400f07616145955f49",
     ),
     (
         "bag/metadata.yaml",
