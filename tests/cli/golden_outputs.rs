@@ -12,7 +12,9 @@
 //! (bag and manifest again). The stiffness and reproduce files at the defaults are still those of
 //! 4c7b0d1. Issue 10/9 (branch bench10) changed every simulate CSV on purpose: the columns follow
 //! the configuration (point samples under `point` names, band-limited and housing columns when
-//! on) and the numbers are zmij's shortest round-trip form (`0.0`, `1e-7`) instead of `{:e}`. The housing and band-limited outputs (issue 9) are off by default
+//! on) and the numbers are zmij's shortest round-trip form (`0.0`, `1e-7`) instead of `{:e}`.
+//! The feature extractor's fast path (e0d1ffb) changed the features by rounding (at most
+//! 4.5e-12 relative, on small sideband lines), so the dataset tables and their manifest too. The housing and band-limited outputs (issue 9) are off by default
 //! until the pipeline keeps real time with them; [`EXPECTED_HOUSING`] pins the outputs with both
 //! on.
 
@@ -278,7 +280,7 @@ const EXPECTED: &[(&str, &str)] = &[
     ),
     (
         "dataset/manifest.json",
-        "9a4399d28e410c1d98d22ba3049a2da64aded1b6a1aeefd332dde71dfac41fa4",
+        "59e1d8381955f4b743014bbda55a9273682ede98e08e72c34304fce9a9b275b9",
     ),
     (
         "repro/fig07_mesh_stiffness.csv",
@@ -338,7 +340,7 @@ const EXPECTED_HOUSING: &[(&str, &str)] = &[
     ),
     (
         "dataset/manifest.json",
-        "d7296bf58a7421309f4e6eae57f0fd78c49cd6ec31f8f5aaf2754a6837fbe2f7",
+        "4f3f137203a71be20b6e4ad97908bb2bc003076a088ff864831dab8368675f68",
     ),
     (
         "repro/fig07_mesh_stiffness.csv",
