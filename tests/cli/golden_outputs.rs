@@ -13,8 +13,9 @@
 //! 4c7b0d1. Issue 10/9 (branch bench10) changed every simulate CSV on purpose: the columns follow
 //! the configuration (point samples under `point` names, band-limited and housing columns when
 //! on) and the numbers are zmij's shortest round-trip form (`0.0`, `1e-7`) instead of `{:e}`.
-//! The feature extractor's fast path (e0d1ffb) changed the features by rounding (at most
-//! 4.5e-12 relative, on small sideband lines), so the dataset tables and their manifest too. The housing and band-limited outputs (issue 9) are off by default
+//! The feature extractor's fast path (issue 10) changed the features by rounding (at most
+//! 4.5e-12 relative, on small sideband lines; the window statistics by blocked sums, rms 7e-14,
+//! kurtosis 3e-13, skewness 2.5e-12 relative), so the dataset tables and their manifest too. The housing and band-limited outputs (issue 9) are off by default
 //! until the pipeline keeps real time with them; [`EXPECTED_HOUSING`] pins the outputs with both
 //! on.
 
@@ -280,7 +281,7 @@ const EXPECTED: &[(&str, &str)] = &[
     ),
     (
         "dataset/manifest.json",
-        "59e1d8381955f4b743014bbda55a9273682ede98e08e72c34304fce9a9b275b9",
+        "81c7e52cb5e1aed60d325de163f24cbd5194e68659400ad880b8f2ae9d30bee2",
     ),
     (
         "repro/fig07_mesh_stiffness.csv",
@@ -340,7 +341,7 @@ const EXPECTED_HOUSING: &[(&str, &str)] = &[
     ),
     (
         "dataset/manifest.json",
-        "4f3f137203a71be20b6e4ad97908bb2bc003076a088ff864831dab8368675f68",
+        "92ac2d87b34ff662c1bf5215687ed011e39a8fe3c76e0255c020e2c163e6f553",
     ),
     (
         "repro/fig07_mesh_stiffness.csv",

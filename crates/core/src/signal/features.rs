@@ -308,7 +308,7 @@ pub(crate) fn compute_features_of_checked(
     let orders = config.sideband_orders;
     let mesh_order = config.tracked_gear_teeth as usize;
 
-    let moments = CentralMoments::from_samples(samples);
+    let moments = CentralMoments::from_samples_blocked(samples);
 
     let span_rad = shaft_angles_rad[len - 1] - shaft_angles_rad[0];
     let tracked_hz = span_rad / (std::f64::consts::TAU * (len - 1) as f64 / fs);

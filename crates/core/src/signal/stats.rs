@@ -56,7 +56,8 @@ impl CentralMoments {
         }
     }
 
-    /// Two-pass computation over a slice: the mean first, then the deviation sums.
+    /// Two-pass computation over a slice: the mean first, then the deviation sums (the
+    /// reference).
     pub fn from_samples(samples: &[f64]) -> Self {
         let mut moments = Self::new();
         if samples.is_empty() {
@@ -73,6 +74,63 @@ impl CentralMoments {
             moments.min = moments.min.min(x);
             moments.max = moments.max.max(x);
         }
+        moments
+    }
+
+    /// The two passes of [`Self::from_samples`] with every sum split over four interleaved
+    /// partial sums, added at the end (the loops vectorise: about three times faster on a
+    /// feature window). The values differ from [`Self::from_samples`] by rounding only; the
+    /// feature extractor uses this, the study the reference.
+    pub fn from_samples_blocked(samples: &[f64]) -> Self {
+        const LANES: usize = 4;
+        let mut moments = Self::new();
+        if samples.is_empty() {
+            return moments;
+        }
+        let chunks = samples.chunks_exact(LANES);
+        let tail = chunks.remainder();
+        let mut sums = [0.0; LANES];
+        for chunk in chunks.clone() {
+            for (sum, &x) in sums.iter_mut().zip(chunk) {
+                *sum += x;
+            }
+        }
+        let total = (sums[0] + sums[1]) + (sums[2] + sums[3]) + tail.iter().sum::<f64>();
+        let centre = total / samples.len() as f64;
+        let mut sq = [0.0; LANES];
+        let mut cube = [0.0; LANES];
+        let mut quart = [0.0; LANES];
+        let mut low = [f64::INFINITY; LANES];
+        let mut high = [f64::NEG_INFINITY; LANES];
+        let mut add = |lane: usize, x: f64| {
+            let d = x - centre;
+            let d2 = d * d;
+            sq[lane] += d2;
+            cube[lane] += d2 * d;
+            quart[lane] += d2 * d2;
+            if x < low[lane] {
+                low[lane] = x;
+            }
+            if x > high[lane] {
+                high[lane] = x;
+            }
+        };
+        for chunk in chunks {
+            for (lane, &x) in chunk.iter().enumerate() {
+                add(lane, x);
+            }
+        }
+        for (lane, &x) in tail.iter().enumerate() {
+            add(lane, x);
+        }
+        let reduce = |v: [f64; LANES]| (v[0] + v[1]) + (v[2] + v[3]);
+        moments.count = samples.len() as u64;
+        moments.mean = centre;
+        moments.sum_sq_dev = reduce(sq);
+        moments.sum_cube_dev = reduce(cube);
+        moments.sum_quart_dev = reduce(quart);
+        moments.min = low.iter().copied().fold(f64::INFINITY, f64::min);
+        moments.max = high.iter().copied().fold(f64::NEG_INFINITY, f64::max);
         moments
     }
 
@@ -236,6 +294,18 @@ mod tests {
     fn one_pass_and_merged_moments_equal_two_pass() {
         let x = random_samples(7, 5000);
         let reference = CentralMoments::from_samples(&x);
+        for len in [0, 1, 3, 4, 5, 4999, 5000] {
+            let blocked = CentralMoments::from_samples_blocked(&x[..len]);
+            let two_pass = CentralMoments::from_samples(&x[..len]);
+            if len == 0 {
+                assert_eq!(blocked, two_pass);
+            } else if len == 1 {
+                assert_eq!((blocked.mean, blocked.min, blocked.max), (x[0], x[0], x[0]));
+                assert_eq!(blocked.sum_sq_dev, 0.0);
+            } else {
+                assert_moments_match(&blocked, &two_pass);
+            }
+        }
         let mut one_pass = CentralMoments::new();
         x.iter().for_each(|&v| one_pass.push(v));
         assert_moments_match(&one_pass, &reference);
