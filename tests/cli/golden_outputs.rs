@@ -15,11 +15,14 @@
 //! on) and the numbers are zmij's shortest round-trip form (`0.0`, `1e-7`) instead of `{:e}`.
 //! The feature extractor's fast path (issue 10) changed the features by rounding (at most
 //! 4.5e-12 relative, on small sideband lines; the window statistics by blocked sums, rms 7e-14,
-//! kurtosis 3e-13, skewness 2.5e-12 relative), so the dataset tables and their manifest too. The housing and band-limited outputs (issue 9) are off by default
-//! until the pipeline keeps real time with them; [`EXPECTED_HOUSING`] pins the outputs with both
-//! on. The paper's figures of `reproduce` run the seed's model whatever the housing settings
-//! (issue 9 item 7), so its Figure 7-14 CSVs are those of 4c7b0d1 in both sets; its housing
-//! study (`housing_*.csv`, always with the housing) was added then.
+//! kurtosis 3e-13, skewness 2.5e-12 relative), so the dataset tables and their manifest too.
+//! Issue 10 put the sensors' anti-alias filters into the model state and turned the housing and
+//! the band-limited outputs on by default ([`EXPECTED`] re-recorded: simulate, bag, manifest);
+//! [`EXPECTED_SEED_MODEL`] pins the outputs with both off (the seed's model; its sensors sit on
+//! the gear bodies and filter in the state too). The paper's figures of `reproduce` run the
+//! seed's model whatever the housing settings (issue 9 item 7), so its Figure 7-14 CSVs are
+//! those of 4c7b0d1 in both sets; its housing study (`housing_*.csv`, always with the housing)
+//! was added then.
 
 use std::path::Path;
 use std::process::Command;
@@ -55,16 +58,16 @@ fn file_hash(path: &Path) -> String {
     sha256_hex(&std::fs::read(path).unwrap_or_else(|e| panic!("{}: {e}", path.display())))
 }
 
-const HOUSING_PARAMS: &str = "\
+const SEED_MODEL_PARAMS: &str = "\
 /**:
   ros__parameters:
     housing:
-      enabled: true
+      enabled: false
     band_limit:
-      enabled: true
+      enabled: false
 ";
 
-const HOUSING_SPEC_PARAMETERS: &str = "  housing.enabled: true\n  band_limit.enabled: true\n";
+const SEED_MODEL_SPEC_PARAMETERS: &str = "  housing.enabled: false\n  band_limit.enabled: false\n";
 
 const DATASET_SPEC_HEAD: &str = "\
 name: golden
@@ -90,16 +93,16 @@ groups:
       sensor: {choice: [adxl1002, iis3dwb]}
 ";
 
-/// (name, SHA-256) of every output, in a fixed order; `housing` turns the housing and the
-/// band-limited outputs on in every command.
-fn outputs(dir: &Path, housing: bool) -> Vec<(String, String)> {
+/// (name, SHA-256) of every output, in a fixed order; `seed_model` turns the housing and the
+/// band-limited outputs off in every command.
+fn outputs(dir: &Path, seed_model: bool) -> Vec<(String, String)> {
     let mut hashes = Vec::new();
-    std::fs::write(dir.join("housing.yaml"), HOUSING_PARAMS).unwrap();
+    std::fs::write(dir.join("seed_model.yaml"), SEED_MODEL_PARAMS).unwrap();
     let with_params = |args: &[&str]| -> Vec<String> {
         let mut all: Vec<String> = args.iter().map(|a| a.to_string()).collect();
-        if housing {
+        if seed_model {
             all.insert(1, "--params-file".into());
-            all.insert(2, "housing.yaml".into());
+            all.insert(2, "seed_model.yaml".into());
         }
         all
     };
@@ -190,7 +193,11 @@ fn outputs(dir: &Path, housing: bool) -> Vec<(String, String)> {
 
     let spec = format!(
         "{DATASET_SPEC_HEAD}{}{DATASET_SPEC_GROUPS}",
-        if housing { HOUSING_SPEC_PARAMETERS } else { "" }
+        if seed_model {
+            SEED_MODEL_SPEC_PARAMETERS
+        } else {
+            ""
+        }
     );
     std::fs::write(dir.join("spec.yaml"), &spec).unwrap();
     self::run(
@@ -209,7 +216,7 @@ fn outputs(dir: &Path, housing: bool) -> Vec<(String, String)> {
     // manifest recorded before (which holds the SHA-256 of every table and bag).
     let manifest = std::fs::read_to_string(dir.join("dataset/manifest.json")).unwrap();
     let manifest = manifest
-        .replace(&HOUSING_SPEC_PARAMETERS.replace('\n', "\\n"), "")
+        .replace(&SEED_MODEL_SPEC_PARAMETERS.replace('\n', "\\n"), "")
         .replace(
             &sha256_hex(spec.as_bytes()),
             &sha256_hex(format!("{DATASET_SPEC_HEAD}{DATASET_SPEC_GROUPS}").as_bytes()),
@@ -257,10 +264,78 @@ fn outputs(dir: &Path, housing: bool) -> Vec<(String, String)> {
     hashes
 }
 
-/// The defaults (the seed's model: no housing, point samples). Stiffness and reproduce files as
+/// The defaults (the housing, band-limited model outputs, sensors on the housing). Stiffness and reproduce files as
 /// recorded at 4c7b0d1; the simulate CSVs, the bag and the dataset manifest re-recorded (see the
 /// module docs).
 const EXPECTED: &[(&str, &str)] = &[
+    (
+        "stiffness.csv",
+        "2b22e65268aacf9304091dc9ce15f7251a25ff9c478da51680417989367a12b0",
+    ),
+    (
+        "simulate_model.csv",
+        "91d6f7c5a3a31464b87ec6612c48e67d59fd65aa13e1f2e806df0d1e06655f9b",
+    ),
+    (
+        "simulate_sensor.csv",
+        "dbe22cef2fd1d30de1f0041d3df7d2b96e114d41235bf82b433c755da82ce6e6",
+    ),
+    (
+        "simulate_inputs.csv",
+        "2bbcf3ea0eaadba7e4502a6b78ede12e4562f42b2bab4148c4a0f7eb4e4d58b9",
+    ),
+    (
+        "bag/metadata.yaml",
+        "252f1d04eb5d51b30c7b12450ac7d1588a11237d11b9a204a4d1ce11a1b5fd53",
+    ),
+    (
+        "bag/bag_0.mcap",
+        "6119074270f9a61d4b67e675a0817f69cc85cec11f522736d4113ad6d67667c4",
+    ),
+    (
+        "dataset/manifest.json",
+        "bf323d32ed02926ce30bca4da158e8ece17e4e84e0040033e32cbe3e57d6f559",
+    ),
+    (
+        "repro/fig07_mesh_stiffness.csv",
+        "432adbe9782c74870f59b100aa0cf637afe297457c086ea6266a829d9734de3b",
+    ),
+    (
+        "repro/fig07_mesh_stiffness_passage.csv",
+        "bf49356ece46246e766c5cb8b62f0d3e30199b1c70630b2769c0d2c33649ad8b",
+    ),
+    (
+        "repro/fig08_cracked_pair_stiffness.csv",
+        "71001a3db342f5d6b5d62b461efdbc5be0baf03c98b3d95ab9f8b7a38b0cf413",
+    ),
+    (
+        "repro/fig09_mean_stiffness_reduction.csv",
+        "96b7b3243310a5a2d8b339d7b57a9b762e888b447db9d8a6f248306606fd9142",
+    ),
+    (
+        "repro/fig10_driver_y_displacement.csv",
+        "509859b951611fc2fcd5c48a2ebea402ad245e0a339525a9d9c5024d50d3addc",
+    ),
+    (
+        "repro/fig11_12_spectra.csv",
+        "fe6489213f4755ba73f1062c23261bcc97f7af6e9235fe2018462324fa3654a1",
+    ),
+    (
+        "repro/housing_indicators.csv",
+        "d9149b701611ea3af1b8c3f82d8ca5a25cf5feef3731d2e2fa556317363c5700",
+    ),
+    (
+        "repro/housing_spectra.csv",
+        "2b10917fe73d97d84dc773a75ab0328c68e0386e3b5f81cba944a609db0fcc7d",
+    ),
+    (
+        "repro/reproduction.csv",
+        "da5c20aa3b0b392ed601c9b4004e05994ea4048084b365a968d9a29956ce5553",
+    ),
+];
+
+/// The seed's model: `housing.enabled: false` and `band_limit.enabled: false`.
+const EXPECTED_SEED_MODEL: &[(&str, &str)] = &[
     (
         "stiffness.csv",
         "2b22e65268aacf9304091dc9ce15f7251a25ff9c478da51680417989367a12b0",
@@ -271,7 +346,7 @@ const EXPECTED: &[(&str, &str)] = &[
     ),
     (
         "simulate_sensor.csv",
-        "acc51eea0a762e5be963a5f8865778a7b9e693d996e8de1d42bdf0147d03dd07",
+        "f8351ab802a8ad282c7c3f8d0f7ebd311e60a637c45f8cc4b47727a8f6b0a036",
     ),
     (
         "simulate_inputs.csv",
@@ -283,11 +358,11 @@ const EXPECTED: &[(&str, &str)] = &[
     ),
     (
         "bag/bag_0.mcap",
-        "7c25d6a454db20787ed8fb5864f79bd4baa0bdd69e88445c17265f0e1ccb5014",
+        "6689b49dadf07ff26ac97a0022b902e0775ab91511a25408de2277a1761e1417",
     ),
     (
         "dataset/manifest.json",
-        "81c7e52cb5e1aed60d325de163f24cbd5194e68659400ad880b8f2ae9d30bee2",
+        "c51dba688b63c112f5cbe181dd4a5a4cdf7be3fc0706790d4084f5071c76196b",
     ),
     (
         "repro/fig07_mesh_stiffness.csv",
@@ -315,79 +390,11 @@ const EXPECTED: &[(&str, &str)] = &[
     ),
     (
         "repro/housing_indicators.csv",
-        "27ccc257ccec0dfa43713c1763014275450d25f2da3aa491b78c21669d9cc7c4",
+        "d9149b701611ea3af1b8c3f82d8ca5a25cf5feef3731d2e2fa556317363c5700",
     ),
     (
         "repro/housing_spectra.csv",
-        "7b5e8298abad341182cfd9867704e9360fe9cd08533287d15b37c52fe21a49ad",
-    ),
-    (
-        "repro/reproduction.csv",
-        "da5c20aa3b0b392ed601c9b4004e05994ea4048084b365a968d9a29956ce5553",
-    ),
-];
-
-/// With `housing.enabled: true` and `band_limit.enabled: true` (issue 9), deterministic.
-const EXPECTED_HOUSING: &[(&str, &str)] = &[
-    (
-        "stiffness.csv",
-        "2b22e65268aacf9304091dc9ce15f7251a25ff9c478da51680417989367a12b0",
-    ),
-    (
-        "simulate_model.csv",
-        "bb3a798a985b9b3604b22f3cc5456f167c71f2c7be10fa09facdace62ea6b4bc",
-    ),
-    (
-        "simulate_sensor.csv",
-        "ac4ec7a89c0299202c3f229e12b9df785b41035db1c5e3553c8b9a1a387ead39",
-    ),
-    (
-        "simulate_inputs.csv",
-        "0d7fbd735a0088c7c414e36b6a5b94713b0e0ad7b82a33400f07616145955f49",
-    ),
-    (
-        "bag/metadata.yaml",
-        "252f1d04eb5d51b30c7b12450ac7d1588a11237d11b9a204a4d1ce11a1b5fd53",
-    ),
-    (
-        "bag/bag_0.mcap",
-        "581410bdbaa6fe42d361f246fee5681db54bf617b642ee6b3e499da50e014db5",
-    ),
-    (
-        "dataset/manifest.json",
-        "92ac2d87b34ff662c1bf5215687ed011e39a8fe3c76e0255c020e2c163e6f553",
-    ),
-    (
-        "repro/fig07_mesh_stiffness.csv",
-        "432adbe9782c74870f59b100aa0cf637afe297457c086ea6266a829d9734de3b",
-    ),
-    (
-        "repro/fig07_mesh_stiffness_passage.csv",
-        "bf49356ece46246e766c5cb8b62f0d3e30199b1c70630b2769c0d2c33649ad8b",
-    ),
-    (
-        "repro/fig08_cracked_pair_stiffness.csv",
-        "71001a3db342f5d6b5d62b461efdbc5be0baf03c98b3d95ab9f8b7a38b0cf413",
-    ),
-    (
-        "repro/fig09_mean_stiffness_reduction.csv",
-        "96b7b3243310a5a2d8b339d7b57a9b762e888b447db9d8a6f248306606fd9142",
-    ),
-    (
-        "repro/fig10_driver_y_displacement.csv",
-        "509859b951611fc2fcd5c48a2ebea402ad245e0a339525a9d9c5024d50d3addc",
-    ),
-    (
-        "repro/fig11_12_spectra.csv",
-        "fe6489213f4755ba73f1062c23261bcc97f7af6e9235fe2018462324fa3654a1",
-    ),
-    (
-        "repro/housing_indicators.csv",
-        "27ccc257ccec0dfa43713c1763014275450d25f2da3aa491b78c21669d9cc7c4",
-    ),
-    (
-        "repro/housing_spectra.csv",
-        "7b5e8298abad341182cfd9867704e9360fe9cd08533287d15b37c52fe21a49ad",
+        "2b10917fe73d97d84dc773a75ab0328c68e0386e3b5f81cba944a609db0fcc7d",
     ),
     (
         "repro/reproduction.csv",
@@ -401,13 +408,13 @@ fn outputs_are_byte_identical_to_the_recorded_ones() {
 }
 
 #[test]
-fn outputs_with_the_housing_are_byte_identical_to_the_recorded_ones() {
-    compare(EXPECTED_HOUSING, true);
+fn outputs_of_the_seed_model_are_byte_identical_to_the_recorded_ones() {
+    compare(EXPECTED_SEED_MODEL, true);
 }
 
-fn compare(expected: &[(&str, &str)], housing: bool) {
+fn compare(expected: &[(&str, &str)], seed_model: bool) {
     let tmp = tempfile::tempdir().unwrap();
-    let actual = outputs(tmp.path(), housing);
+    let actual = outputs(tmp.path(), seed_model);
     if std::env::var_os("GOLDEN_PRINT").is_some() {
         for (name, hash) in &actual {
             println!("    (\"{name}\", \"{hash}\"),");

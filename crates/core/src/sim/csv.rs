@@ -691,6 +691,7 @@ mod tests {
             band_limited_driven_accel_mps2: [v(), v()],
             band_limited_housing_displacement_m: [[v(), v()], [v(), v()]],
             band_limited_housing_accel_mps2: [[v(), v()], [v(), v()]],
+            sensor_filtered_accel: [[[0.0; 3]; 2]; 2],
         }
     }
 
