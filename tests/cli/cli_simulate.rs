@@ -49,13 +49,15 @@ fn csv_has_the_contract_columns_and_one_row_per_sample() {
     ] {
         assert!(header.contains(&column), "missing column {column}");
     }
-    // At the defaults the model is not band-limited: no measured column under a plain name.
+    // At the defaults the model is band-limited and housed: the measured quantities under
+    // plain names, the housing at each bearing, the bearing forces.
     for column in [
         "driver_accel_y_mps2",
         "driver_x_m",
         "driver_bearing_accel_y_mps2",
+        "driven_bearing_point_accel_x_mps2",
     ] {
-        assert!(!header.contains(&column), "{column} without band-limiting");
+        assert!(header.contains(&column), "missing column {column}");
     }
     let rows: Vec<Vec<f64>> = lines
         .map(|l| l.split(',').map(|v| v.parse().expect("number")).collect())

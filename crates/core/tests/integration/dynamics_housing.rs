@@ -580,3 +580,45 @@ fn band_limited_acceleration_lines_are_omega_squared_displacement_lines() {
         }
     }
 }
+
+/// Issue 9 item 2: the structural modes are one-way (no reaction on the gears), acceptable
+/// where the housing barely changes the bearing forces. Measured here on the rigid casing,
+/// which is two-way: its effect on the AC bearing forces (the modes' effective masses at the
+/// bearings, `m_r / phi^2` = 59 kg and more, exceed the 18.5 kg casing, so their effect is
+/// smaller still). Printed with `--nocapture`; the bound is what docs/design/physics.md 8.1
+/// states.
+#[test]
+fn the_housing_barely_changes_the_bearing_forces() {
+    let mut grounded = housed();
+    grounded.housing.enabled = false;
+    let samples = period_samples(20_000.0) * 4;
+    let with = run(
+        &housed(),
+        settings(IntegratorMode::Fast, 16),
+        1.2e-3,
+        samples,
+    );
+    let without = run(
+        &grounded,
+        settings(IntegratorMode::Fast, 16),
+        1.2e-3,
+        samples,
+    );
+    for (index, name) in [
+        (0, "driver x"),
+        (1, "driver y"),
+        (2, "driven x"),
+        (3, "driven y"),
+    ] {
+        let a: Vec<f64> = with.iter().map(|s| s.bearing_forces_n[index]).collect();
+        let b: Vec<f64> = without.iter().map(|s| s.bearing_forces_n[index]).collect();
+        let change = (rms_ac(&a) - rms_ac(&b)).abs() / rms_ac(&b);
+        eprintln!(
+            "{name}: AC RMS {:.2} N with the housing, {:.2} N grounded ({:.2} %)",
+            rms_ac(&a),
+            rms_ac(&b),
+            100.0 * change
+        );
+        assert!(change < 0.03, "{name}: {change}");
+    }
+}

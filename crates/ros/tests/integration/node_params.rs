@@ -297,7 +297,7 @@ fn operating_point_changes_at_run_time_geometry_does_not() {
         ),
         (
             "diagnostics.fm4_warn",
-            ParameterValue::Double(9.0),
+            ParameterValue::Double(11.0),
             "fm4_warn",
         ),
         (
