@@ -40,16 +40,8 @@ enum AntiAlias {
 pub struct Accelerometer {
     config: AccelerometerConfig,
     anti_alias: AntiAlias,
-    digitiser: Digitiser,
-    /// Gravity plus constant bias, sensor axes, m/s^2.
-    offset_mps2: [f64; 3],
     constant_bias_mps2: [f64; 3],
-    dynamic_bias: GaussMarkovBias,
-    white_sigma_mps2: f64,
-    white_rng: ChaCha8Rng,
-    saturation_counts: [u64; 3],
-    /// The samples clamped during the last [`Accelerometer::push`].
-    last_saturations: Vec<SaturatedSample>,
+    back_end: BackEnd,
 }
 
 impl Accelerometer {
@@ -179,14 +171,16 @@ impl Accelerometer {
         Self {
             config: config.clone(),
             anti_alias,
-            digitiser: Digitiser::new(config.full_scale_mps2(), config.resolution_bits),
-            offset_mps2,
             constant_bias_mps2,
-            dynamic_bias,
-            white_sigma_mps2: config.noise_sigma_mps2(),
-            white_rng: sensor_rng(seed, sensor_index, NoiseStream::White),
-            saturation_counts: [0; 3],
-            last_saturations: Vec::new(),
+            back_end: BackEnd {
+                digitiser: Digitiser::new(config.full_scale_mps2(), config.resolution_bits),
+                offset_mps2,
+                dynamic_bias,
+                white_sigma_mps2: config.noise_sigma_mps2(),
+                white_rng: sensor_rng(seed, sensor_index, NoiseStream::White),
+                saturation_counts: [0; 3],
+                last_saturations: Vec::new(),
+            },
         }
     }
 
@@ -228,7 +222,7 @@ impl Accelerometer {
     /// the sensor samples to `out`. A disabled sensor, or one with a digital filter, appends
     /// nothing (use [`Self::push`]).
     pub fn push_filtered(&mut self, filtered_model_mps2: &[[f64; 3]], out: &mut Vec<SensorSample>) {
-        self.last_saturations.clear();
+        self.back_end.last_saturations.clear();
         if !self.config.enabled {
             return;
         }
@@ -246,23 +240,10 @@ impl Accelerometer {
         };
         let mounting = self.config.mounting;
         let rate = self.config.output_rate_hz;
-        let mut back_end = self.back_end();
         for (k, a) in filtered_model_mps2.iter().enumerate() {
             let index = first + k as u64;
             let time_s = start_time_s + index as f64 / rate;
-            out.push(back_end.convert(index, time_s, mounting.apply(*a)));
-        }
-    }
-
-    fn back_end(&mut self) -> BackEnd<'_> {
-        BackEnd {
-            digitiser: &self.digitiser,
-            offset_mps2: self.offset_mps2,
-            dynamic_bias: &mut self.dynamic_bias,
-            white_sigma_mps2: self.white_sigma_mps2,
-            white_rng: &mut self.white_rng,
-            saturation_counts: &mut self.saturation_counts,
-            last_saturations: &mut self.last_saturations,
+            out.push(self.back_end.convert(index, time_s, mounting.apply(*a)));
         }
     }
 
@@ -271,7 +252,7 @@ impl Accelerometer {
     /// matter. A disabled sensor appends nothing. The samples of this call that clamped at full
     /// scale are then in [`Accelerometer::saturations_of_last_push`].
     pub fn push(&mut self, accel_model_mps2: &[[f64; 3]], out: &mut Vec<SensorSample>) {
-        self.last_saturations.clear();
+        self.back_end.last_saturations.clear();
         if !self.config.enabled {
             return;
         }
@@ -279,15 +260,7 @@ impl Accelerometer {
         let AntiAlias::Digital(decimator) = &mut self.anti_alias else {
             return;
         };
-        let mut back_end = BackEnd {
-            digitiser: &self.digitiser,
-            offset_mps2: self.offset_mps2,
-            dynamic_bias: &mut self.dynamic_bias,
-            white_sigma_mps2: self.white_sigma_mps2,
-            white_rng: &mut self.white_rng,
-            saturation_counts: &mut self.saturation_counts,
-            last_saturations: &mut self.last_saturations,
-        };
+        let back_end = &mut self.back_end;
         // Mount in place chunk-wise to keep the decimator's loop free of per-sample branches.
         let mut mounted = [[0.0; 3]; 256];
         for chunk in accel_model_mps2.chunks(mounted.len()) {
@@ -306,7 +279,7 @@ impl Accelerometer {
         let mut config = self.config.clone();
         config.noise_density_mps2_per_sqrt_hz = density;
         config.validate()?;
-        self.white_sigma_mps2 = config.noise_sigma_mps2();
+        self.back_end.white_sigma_mps2 = config.noise_sigma_mps2();
         self.config = config;
         Ok(())
     }
@@ -314,12 +287,12 @@ impl Accelerometer {
     /// Per-sample white-noise sigma, m/s^2 (density x sqrt(bandwidth)); sigma^2 goes on the
     /// IMU covariance diagonal.
     pub fn noise_sigma_mps2(&self) -> f64 {
-        self.white_sigma_mps2
+        self.back_end.white_sigma_mps2
     }
 
     /// Samples clamped at full scale so far, per sensor axis.
     pub fn saturation_counts(&self) -> [u64; 3] {
-        self.saturation_counts
+        self.back_end.saturation_counts
     }
 
     /// The samples of the last [`Accelerometer::push`] that clamped at full scale, in stream
@@ -328,7 +301,7 @@ impl Accelerometer {
     /// to the exact samples (a feature window, a report period) without re-deriving it from the
     /// values.
     pub fn saturations_of_last_push(&self) -> &[SaturatedSample] {
-        &self.last_saturations
+        &self.back_end.last_saturations
     }
 
     /// Samples emitted so far (the stream index of the next one).
@@ -374,32 +347,35 @@ impl Accelerometer {
 
     /// Quantisation step, m/s^2, if quantising.
     pub fn lsb_mps2(&self) -> Option<f64> {
-        self.digitiser.lsb_mps2()
+        self.back_end.digitiser.lsb_mps2()
     }
 
     /// Full scale, m/s^2, if saturating.
     pub fn full_scale_mps2(&self) -> Option<f64> {
-        self.digitiser.full_scale_mps2()
+        self.back_end.digitiser.full_scale_mps2()
     }
 }
 
 /// The stages after the anti-alias filter: offsets, noise, saturation, quantisation.
-struct BackEnd<'a> {
-    digitiser: &'a Digitiser,
+#[derive(Debug, Clone)]
+struct BackEnd {
+    digitiser: Digitiser,
+    /// Gravity plus constant bias, sensor axes, m/s^2.
     offset_mps2: [f64; 3],
-    dynamic_bias: &'a mut GaussMarkovBias,
+    dynamic_bias: GaussMarkovBias,
     white_sigma_mps2: f64,
-    white_rng: &'a mut ChaCha8Rng,
-    saturation_counts: &'a mut [u64; 3],
-    last_saturations: &'a mut Vec<SaturatedSample>,
+    white_rng: ChaCha8Rng,
+    saturation_counts: [u64; 3],
+    /// The samples clamped during the last push.
+    last_saturations: Vec<SaturatedSample>,
 }
 
-impl BackEnd<'_> {
+impl BackEnd {
     #[inline]
     fn convert(&mut self, index: u64, time_s: f64, filtered: [f64; 3]) -> SensorSample {
         let bias = self.dynamic_bias.next_mps2();
         let noise = if self.white_sigma_mps2 > 0.0 {
-            normal3(self.white_rng, self.white_sigma_mps2)
+            normal3(&mut self.white_rng, self.white_sigma_mps2)
         } else {
             [0.0; 3]
         };
