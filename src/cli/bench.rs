@@ -28,7 +28,7 @@ use super::ConfigArgs;
 use super::error::{CommandError, ErrorKind, usage_if};
 use gearbox_sim_core::config::GearboxConfig;
 use gearbox_sim_core::physics::{
-    DynamicsSample, GearSide, HousingParams, IntegratorMode, PhysicsError,
+    DynamicsSample, GearSide, HousingParams, InputSchedule, IntegratorMode, PhysicsError,
 };
 
 /// Output format.
@@ -160,7 +160,8 @@ pub struct StageResult {
     pub ratio_to_same_model: f64,
 }
 
-fn median(mut values: Vec<f64>) -> f64 {
+/// The median of `values` (the upper one of an even count).
+pub(super) fn median(mut values: Vec<f64>) -> f64 {
     values.sort_by(f64::total_cmp);
     values[values.len() / 2]
 }
@@ -206,9 +207,13 @@ pub fn relative_error(a: &[f64], b: &[f64]) -> f64 {
 }
 
 /// (setup s, realtime factor) of one timed run.
-fn timed_run(config: &GearboxConfig, duration_s: f64) -> Result<(f64, f64), PhysicsError> {
+pub(super) fn timed_run(
+    config: &GearboxConfig,
+    schedule: InputSchedule,
+    duration_s: f64,
+) -> Result<(f64, f64), PhysicsError> {
     let start = Instant::now();
-    let mut sim = config.dynamics_simulator(config.constant_inputs())?;
+    let mut sim = config.dynamics_simulator(schedule)?;
     let setup_s = start.elapsed().as_secs_f64();
     sim.settle()?;
     let fs = config.simulation.sample_rate_hz;
@@ -321,7 +326,7 @@ pub fn measure(args: &BenchArgs) -> Result<BenchReport, BenchCommandError> {
         let mut setups = Vec::new();
         let mut factors = Vec::new();
         for _ in 0..repeats {
-            let (setup, factor) = timed_run(cfg, duration)?;
+            let (setup, factor) = timed_run(cfg, cfg.constant_inputs(), duration)?;
             setups.push(setup);
             factors.push(factor);
         }

@@ -25,18 +25,13 @@ use std::time::Instant;
 
 use clap::Parser;
 
-use super::bench::{BenchCommandError, StageResult};
+use super::bench::{BenchCommandError, StageResult, median};
 use super::{Cli, Command};
 use gearbox_sim_core::config::GearboxConfig;
-use gearbox_sim_core::physics::{DynamicsSample, InputSchedule, Profile};
+use gearbox_sim_core::physics::{InputSchedule, Profile};
 use gearbox_sim_core::sensor::SensorPreset;
-use gearbox_sim_core::signal::{FeatureConfig, FeatureExtractor};
+use gearbox_sim_core::signal::FeatureExtractor;
 use gearbox_sim_core::sim::{Block, Gearbox, ModelOutputs};
-
-fn median(mut values: Vec<f64>) -> f64 {
-    values.sort_by(f64::total_cmp);
-    values[values.len() / 2]
-}
 
 fn stage_error(stage: &'static str) -> impl Fn(String) -> BenchCommandError {
     move |reason| BenchCommandError::Stage { stage, reason }
@@ -64,47 +59,23 @@ fn engine_factor(
     Ok(blocks as f64 * 0.01 / start.elapsed().as_secs_f64())
 }
 
-/// Real-time factor of the dynamics alone under `schedule`.
+/// Real-time factor of the dynamics alone under `schedule` (bench's timed run).
 fn dynamics_factor(
     config: &GearboxConfig,
     schedule: InputSchedule,
     model_seconds: f64,
 ) -> Result<f64, String> {
-    let mut sim = config
-        .dynamics_simulator(schedule)
-        .map_err(|e| e.to_string())?;
-    sim.settle().map_err(|e| e.to_string())?;
-    let fs = config.simulation.sample_rate_hz;
-    let mut buffer = vec![DynamicsSample::default(); (0.01 * fs).round() as usize];
-    let blocks = (model_seconds / 0.01).round() as usize;
-    let start = Instant::now();
-    for _ in 0..blocks {
-        sim.fill(&mut buffer).map_err(|e| e.to_string())?;
-    }
-    std::hint::black_box(&buffer);
-    Ok(blocks as f64 * 0.01 / start.elapsed().as_secs_f64())
+    super::bench::timed_run(config, schedule, model_seconds)
+        .map(|(_, factor)| factor)
+        .map_err(|e| e.to_string())
 }
 
 /// Real-time factor of one feature extractor (default window) fed a 20 kHz signal.
 fn features_factor(config: &GearboxConfig, model_seconds: f64) -> Result<f64, String> {
     let rate = 20_000.0;
-    let teeth = config.gears.teeth(config.crack.gear);
-    let shaft_hz = config.operating.mesh_frequency_hz(&config.gears) / f64::from(teeth);
-    let feature_config = FeatureConfig {
-        sample_rate_hz: rate,
-        tracked_gear_teeth: teeth,
-        other_gear_teeth: config.gears.teeth(match config.crack.gear {
-            gearbox_sim_core::physics::GearSide::Driver => {
-                gearbox_sim_core::physics::GearSide::Driven
-            }
-            gearbox_sim_core::physics::GearSide::Driven => {
-                gearbox_sim_core::physics::GearSide::Driver
-            }
-        }),
-        nominal_tracked_shaft_frequency_hz: shaft_hz,
-        window_revolutions: config.features.window_revolutions,
-        ..FeatureConfig::default()
-    };
+    let feature_config = config.feature_config(rate);
+    let teeth = feature_config.tracked_gear_teeth;
+    let shaft_hz = feature_config.nominal_tracked_shaft_frequency_hz;
     let mut extractor = FeatureExtractor::new(feature_config, 0.0).map_err(|e| e.to_string())?;
     let n = (model_seconds * rate).round() as usize;
     let mesh_hz = shaft_hz * f64::from(teeth);

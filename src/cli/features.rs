@@ -290,20 +290,15 @@ fn make_extractor(
     sample_rate_hz: f64,
     start_s: f64,
 ) -> Result<FeatureExtractor, SignalError> {
-    let other = match tracked {
-        GearSide::Driver => GearSide::Driven,
-        GearSide::Driven => GearSide::Driver,
-    };
     let mesh_hz = config.operating.mesh_frequency_hz(&config.gears);
     let tracked_teeth = config.gears.teeth(tracked);
     let shaft_hz = args.shaft_hz.unwrap_or(mesh_hz / f64::from(tracked_teeth));
     let feature_config = FeatureConfig {
-        sample_rate_hz,
         tracked_gear_teeth: tracked_teeth,
-        other_gear_teeth: config.gears.teeth(other),
+        other_gear_teeth: config.gears.teeth(tracked.other()),
         nominal_tracked_shaft_frequency_hz: shaft_hz,
         window_revolutions: args.window_revolutions,
-        ..FeatureConfig::default()
+        ..config.feature_config(sample_rate_hz)
     };
     FeatureExtractor::new(feature_config, start_s)
 }

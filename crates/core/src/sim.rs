@@ -28,7 +28,7 @@ use crate::physics::{
     DynamicsSample, DynamicsSimulator, GearSide, InputSchedule, PhysicsError, SensorLocation,
 };
 use crate::sensor::{Accelerometer, SensorError, SensorSample};
-use crate::signal::{FeatureConfig, FeatureExtractor, FeatureSet, SignalError};
+use crate::signal::{FeatureExtractor, FeatureSet, SignalError};
 
 /// Errors of the engine.
 #[derive(Debug, thiserror::Error)]
@@ -194,23 +194,10 @@ impl Gearbox {
         let mut dynamics = dynamics_config.dynamics_simulator(schedule)?;
         dynamics.settle()?;
         let tracked_gear = config.crack.gear;
-        let other = match tracked_gear {
-            GearSide::Driver => GearSide::Driven,
-            GearSide::Driven => GearSide::Driver,
-        };
-        let mesh_hz = config.operating.mesh_frequency_hz(&config.gears);
         let mut channels = Vec::new();
         for (filter_slot, side, sensor_config, sensor) in sensors {
-            let feature_config = FeatureConfig {
-                sample_rate_hz: sensor.output_rate_hz(),
-                tracked_gear_teeth: config.gears.teeth(tracked_gear),
-                other_gear_teeth: config.gears.teeth(other),
-                nominal_tracked_shaft_frequency_hz: mesh_hz
-                    / f64::from(config.gears.teeth(tracked_gear)),
-                window_revolutions: config.features.window_revolutions,
-                ..FeatureConfig::default()
-            };
-            let extractor = FeatureExtractor::new(feature_config, 0.0)?;
+            let extractor =
+                FeatureExtractor::new(config.feature_config(sensor.output_rate_hz()), 0.0)?;
             let ratio = fine_rate_hz / sensor_config.output_rate_hz;
             channels.push(Channel {
                 side,

@@ -1355,6 +1355,22 @@ impl GearboxConfig {
         }
     }
 
+    /// The feature extractor's configuration for a channel sampled at `sample_rate_hz`: the
+    /// cracked gear tracked at its nominal shaft rate, `features.window_revolutions` per window.
+    pub fn feature_config(&self, sample_rate_hz: f64) -> crate::signal::FeatureConfig {
+        let tracked = self.crack.gear;
+        let tracked_teeth = self.gears.teeth(tracked);
+        crate::signal::FeatureConfig {
+            sample_rate_hz,
+            tracked_gear_teeth: tracked_teeth,
+            other_gear_teeth: self.gears.teeth(tracked.other()),
+            nominal_tracked_shaft_frequency_hz: self.operating.mesh_frequency_hz(&self.gears)
+                / f64::from(tracked_teeth),
+            window_revolutions: self.features.window_revolutions,
+            ..crate::signal::FeatureConfig::default()
+        }
+    }
+
     /// The constant inputs of this configuration (load torque, crack depth, driver speed).
     pub fn constant_inputs(&self) -> InputSchedule {
         InputSchedule::constant(

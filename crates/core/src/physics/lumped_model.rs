@@ -379,27 +379,22 @@ impl Layout {
     pub fn sensor_kinematics(&self, j: usize, axis: usize, z: &[f64], d: &[f64]) -> [f64; 3] {
         let slots = &self.sensors[j];
         let design = &self.designs[slots.design];
-        if !slots.rates {
-            let mut value = design.output_accel(slots.starts[axis], d);
-            if let (Some(offset), Some(location)) =
-                (slots.mode_offset, slots.location.housing_index())
-            {
-                for (r, mode) in self.modes.iter().enumerate() {
-                    let phi = mode.shape[2 * location + axis];
-                    value += phi * design.output_accel(self.mode_starts[r] + offset, d);
-                }
+        // One filter's output: with its rates, or the value alone (cheaper) when not wanted.
+        let filtered = |start: usize, input: usize, rate: usize| {
+            if slots.rates {
+                design.output_kinematics(start, input, rate, z, d)
+            } else {
+                [design.output_accel(start, d), 0.0, 0.0]
             }
-            return [value, 0.0, 0.0];
-        }
+        };
         let (input, rate) = slots.inputs[axis];
-        let mut out = design.output_kinematics(slots.starts[axis], input, rate, z, d);
+        let mut out = filtered(slots.starts[axis], input, rate);
         if let (Some(offset), Some(location)) = (slots.mode_offset, slots.location.housing_index())
         {
             for (r, mode) in self.modes.iter().enumerate() {
                 let phi = mode.shape[2 * location + axis];
                 let q = self.mode_starts[r];
-                let k = design.output_kinematics(q + offset, q, q + 1, z, d);
-                for (o, v) in out.iter_mut().zip(k) {
+                for (o, v) in out.iter_mut().zip(filtered(q + offset, q, q + 1)) {
                     *o += phi * v;
                 }
             }

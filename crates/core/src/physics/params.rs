@@ -34,6 +34,14 @@ impl GearSide {
         }
     }
 
+    /// The other gear of the pair.
+    pub fn other(self) -> Self {
+        match self {
+            GearSide::Driver => GearSide::Driven,
+            GearSide::Driven => GearSide::Driver,
+        }
+    }
+
     /// Parses `driver` or `driven`.
     pub fn parse(text: &str) -> Option<Self> {
         match text {

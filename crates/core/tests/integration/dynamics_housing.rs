@@ -17,17 +17,6 @@ fn housed() -> DynamicsParams {
     DynamicsParams::with_housing()
 }
 
-fn at_rate(rate_hz: f64, oversampling: u32, integrator: IntegratorMode) -> SimulationParams {
-    SimulationParams {
-        sample_rate_hz: rate_hz,
-        oversampling,
-        integrator,
-        // Keep jumps off the output instants at every rate used here.
-        mesh_phase_s: 25e-6 / 8.0,
-        ..SimulationParams::default()
-    }
-}
-
 /// Samples in one period of the seed pair at 2000 rpm (one revolution of the cracked 25-tooth driven gear
 /// = 0.025 s) at `rate_hz`.
 fn period_samples(rate_hz: f64) -> usize {

@@ -28,16 +28,6 @@ fn with_sensor_filter(location: SensorLocation, cutoff_hz: f64, order: u32) -> D
     dynamics
 }
 
-fn at(rate_hz: f64, oversampling: u32, integrator: IntegratorMode) -> SimulationParams {
-    SimulationParams {
-        sample_rate_hz: rate_hz,
-        oversampling,
-        integrator,
-        mesh_phase_s: 25e-6 / 8.0,
-        ..SimulationParams::default()
-    }
-}
-
 fn sensor_axis(samples: &[DynamicsSample], axis: usize, derivative: usize) -> Vec<f64> {
     samples
         .iter()
@@ -54,7 +44,7 @@ fn sensor_filter_is_the_butterworth_of_the_band_limit() {
         let dynamics = with_sensor_filter(location, 5000.0, 8);
         let samples = run(
             &dynamics,
-            at(20_000.0, 16, IntegratorMode::Fast),
+            at_rate(20_000.0, 16, IntegratorMode::Fast),
             1.2e-3,
             1000,
         );
@@ -74,7 +64,7 @@ fn sensor_filter_is_the_butterworth_of_the_band_limit() {
     let dynamics = with_sensor_filter(SensorLocation::DrivenGearBody, 5000.0, 8);
     let samples = run(
         &dynamics,
-        at(20_000.0, 16, IntegratorMode::Fast),
+        at_rate(20_000.0, 16, IntegratorMode::Fast),
         1.2e-3,
         1000,
     );
@@ -92,7 +82,12 @@ fn sensor_filter_is_the_butterworth_of_the_band_limit() {
 fn filtered_jerk_and_snap_are_the_derivatives() {
     let dynamics = with_sensor_filter(SensorLocation::DriverBearing, 6300.0, 4);
     let rate = 320_000.0;
-    let samples = run(&dynamics, at(rate, 1, IntegratorMode::Fast), 1.2e-3, 8000);
+    let samples = run(
+        &dynamics,
+        at_rate(rate, 1, IntegratorMode::Fast),
+        1.2e-3,
+        8000,
+    );
     for (derivative, name) in [(1, "jerk"), (2, "snap")] {
         let lower = sensor_axis(&samples, 1, derivative - 1);
         let exact = sensor_axis(&samples, 1, derivative);
@@ -248,7 +243,7 @@ fn sensors_with_the_same_filter_share_states_and_read_their_own_location() {
         filter(SensorLocation::DriverBearing),
         filter(SensorLocation::DrivenBearing),
     ];
-    let settings = at(20_000.0, 16, IntegratorMode::Fast);
+    let settings = at_rate(20_000.0, 16, IntegratorMode::Fast);
     let shared = run(&both, settings.clone(), 1.2e-3, 600);
     let alone_driven = run(
         &with_sensor_filter(SensorLocation::DrivenBearing, 11_000.0, 4),
@@ -295,7 +290,7 @@ fn the_value_does_not_depend_on_whether_rates_are_computed() {
     let with_rates = with_sensor_filter(SensorLocation::DrivenBearing, 6300.0, 4);
     let mut without = with_rates.clone();
     without.sensor_filters[0].rates = false;
-    let settings = at(20_000.0, 16, IntegratorMode::Fast);
+    let settings = at_rate(20_000.0, 16, IntegratorMode::Fast);
     let a = run(&with_rates, settings.clone(), 1.2e-3, 400);
     let b = run(&without, settings, 1.2e-3, 400);
     for (x, y) in a.iter().zip(&b) {

@@ -53,6 +53,18 @@ pub fn run_schedule(
     out
 }
 
+/// Output at `rate_hz` with `oversampling` RK4 steps per sample; jumps kept off the output
+/// instants at every rate the tests use (mesh phase 25 us / 8).
+pub fn at_rate(rate_hz: f64, oversampling: u32, integrator: IntegratorMode) -> SimulationParams {
+    SimulationParams {
+        sample_rate_hz: rate_hz,
+        oversampling,
+        integrator,
+        mesh_phase_s: 25e-6 / 8.0,
+        ..SimulationParams::default()
+    }
+}
+
 pub fn settings(integrator: IntegratorMode, oversampling: u32) -> SimulationParams {
     SimulationParams {
         integrator,
