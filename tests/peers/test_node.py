@@ -10,6 +10,7 @@ two cores with other work.
 """
 
 import os
+import re
 import signal
 import subprocess
 import time
@@ -377,6 +378,33 @@ def test_unpaced_run_goes_faster_than_real_time(spawn, node_binary, domain_id):
     assert code == 0
     assert wall < 15.0, f"20 s of sim time took {wall:.1f} s"
     assert len(batches) > 100
+
+
+def test_topics_nobody_subscribes_are_not_written_and_a_late_subscriber_gets_them(
+        spawn, node_binary, domain_id):
+    """Issue 10: a message of a topic no subscription matched is not written to DDS (the stop
+    summary counts it); a subscriber that comes later receives the topic from then on, at its
+    rate."""
+    dp = DomainParticipant(domain_id)
+    vibration = reader(dp, "rt/vibration", VibrationBatch)
+    proc = start_node(spawn, node_binary, domain_id, flags=["--duration-s", "6"])
+    first(vibration)
+    time.sleep(1.0)
+    imu = reader(dp, "rt/imu/data_raw", Imu)
+    first(imu)
+    got = collect({"imu": imu}, 2.0)
+    # 5000 messages a second at the defaults; best effort on loopback loses a few.
+    assert len(got["imu"]) > 0.8 * 2.0 * 5000, len(got["imu"])
+    assert proc.wait(timeout=30) == 0
+    summary = [line for line in proc.stderr.read().splitlines() if "stopping" in line]
+    assert summary, "no stop summary"
+    m = re.search(r"(\d+) messages published \((\d+) more had no subscriber\)", summary[-1])
+    assert m, summary[-1]
+    published, unsubscribed = int(m.group(1)), int(m.group(2))
+    # The IMU topic before its subscriber came (>= 1 s: 5000 messages) and the topics nobody
+    # took (ground_truth, fault_features, /diagnostics, spectrum) were not written.
+    assert unsubscribed > 5000, summary[-1]
+    assert published > 10000, summary[-1]
 
 
 @pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM], ids=["SIGINT", "SIGTERM"])

@@ -95,6 +95,7 @@ pub fn run_without_dds(args: &RosArgs, options: &RunOptions) -> Result<RunSummar
     let shutdown = ShutdownSignal::install()?;
     let realtime_factor = setup.node.realtime_factor;
     let pacer = Pacer::new(realtime_factor).expect("validated realtime_factor");
+    let publish_period = Duration::from_secs_f64(setup.node.publish_period_s);
     let sim_time = realtime_factor != 1.0 || setup.gearbox.node.use_sim_time;
     let mut engine = Gearbox::with_outputs(
         &setup.gearbox,
@@ -165,7 +166,8 @@ pub fn run_without_dds(args: &RosArgs, options: &RunOptions) -> Result<RunSummar
         compute += spent;
         max_chunk = max_chunk.max(spent);
         for message in &messages {
-            let deadline = start + pacer.deadline(message.due_ns);
+            let deadline =
+                start + Pacer::wake_offset(pacer.deadline(message.due_ns), publish_period);
             let now = Instant::now();
             if deadline > now {
                 std::thread::sleep(deadline - now);
@@ -206,6 +208,7 @@ pub fn run_without_dds(args: &RosArgs, options: &RunOptions) -> Result<RunSummar
         simulated_s: last_due_ns as f64 * 1e-9,
         wall_s,
         published,
+        unsubscribed: 0,
         lateness,
         status,
         compute_s: compute.as_secs_f64(),

@@ -54,6 +54,20 @@ impl Pacer {
         (elapsed.as_secs_f64() * self.realtime_factor * 1e9).round() as i64
     }
 
+    /// The wall offset at which the loop wakes to publish a message whose deadline is
+    /// `deadline`: the next multiple of `period` at or after it (the deadline itself when
+    /// `period` is zero). Publishing on a period bounds the loop's wake-ups (one per period, not
+    /// one per message: 5000 a second for the IMU topic at its defaults) at the price of up to
+    /// one period of lateness; never early.
+    pub fn wake_offset(deadline: Duration, period: Duration) -> Duration {
+        let period_ns = period.as_nanos();
+        if period_ns == 0 {
+            return deadline;
+        }
+        let ticks = deadline.as_nanos().div_ceil(period_ns);
+        Duration::from_nanos(u64::try_from(ticks * period_ns).unwrap_or(u64::MAX))
+    }
+
     /// Lateness of a publication at wall offset `published` for a message due at `due_ns`
     /// (zero when early or unpaced).
     pub fn lateness(&self, due_ns: i64, published: Duration) -> Duration {
@@ -148,6 +162,35 @@ mod tests {
         assert_eq!(slow.simulated_now_ns(Duration::from_secs(2)), 1_000_000_000);
         // 10 h at factor 0.5 stays exact to the nanosecond through f64 (2^53 ns = 104 days).
         assert_eq!(slow.deadline(ten_hours_ns), Duration::from_secs(72_000));
+    }
+
+    /// Issue 10: publication on a period wakes the loop once a period (the IMU messages of a
+    /// period go out together), never before a message's deadline and at most one period
+    /// after it; with period 0 every message keeps its own deadline.
+    #[test]
+    fn publication_ticks_are_never_early_and_at_most_one_period_late() {
+        let period = Duration::from_millis(5);
+        // The IMU's 200 us samples at 5 kHz over one second: 1000 ticks, not 5000 wake-ups.
+        let mut wakes: Vec<Duration> = (1..=5000u64)
+            .map(|i| Pacer::wake_offset(Duration::from_micros(200 * i), period))
+            .collect();
+        for (i, wake) in wakes.iter().enumerate() {
+            let deadline = Duration::from_micros(200 * (i as u64 + 1));
+            assert!(
+                *wake >= deadline && *wake - deadline < period,
+                "{i}: {wake:?}"
+            );
+            assert_eq!(wake.as_nanos() % period.as_nanos(), 0);
+        }
+        wakes.dedup();
+        assert_eq!(wakes.len(), 200);
+        // A deadline on a tick is published at that tick.
+        assert_eq!(
+            Pacer::wake_offset(Duration::from_millis(10), period),
+            Duration::from_millis(10)
+        );
+        let deadline = Duration::from_nanos(1_234_567);
+        assert_eq!(Pacer::wake_offset(deadline, Duration::ZERO), deadline);
     }
 
     #[test]

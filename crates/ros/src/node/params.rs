@@ -48,6 +48,11 @@ pub struct NodeParams {
     /// Simulated seconds per wall-clock second; 0 = as fast as the subscribers allow
     /// (default: 1.0).
     pub realtime_factor: f64,
+    /// Wall-clock period of publication, s: each message goes out at the first multiple of
+    /// the period (from the start) at or after its deadline, so the node wakes once a period,
+    /// not once a message; up to one period late, never early; 0 = each message at its own
+    /// deadline (default: 0.0).
+    pub publish_period_s: f64,
     /// The topics (rates, frames, diagnostics; `node_name` and `publish_clock` are set by the
     /// node) (default: [`TopicSettings::default`]).
     pub topics: TopicSettings,
@@ -74,6 +79,7 @@ impl Default for NodeParams {
     fn default() -> Self {
         Self {
             realtime_factor: 1.0,
+            publish_period_s: 0.0,
             topics: TopicSettings::default(),
             record: String::new(),
             foxglove: String::new(),
@@ -139,6 +145,12 @@ pub static NODE_PARAMETERS: &[NodeParamSpec] = &[
         realtime_factor,
         StartupOnly,
         "Simulated seconds per wall-clock second, 0..1000; 0 = as fast as the subscribers allow (reliable QoS back-pressure); off 1.0 the node publishes /clock and stamps in sim time (default: 1.0)"
+    ),
+    double_param!(
+        "publish_period_s",
+        publish_period_s,
+        StartupOnly,
+        "Wall-clock period of publication, s, 0..1: each message goes out at the first tick at or after its deadline (the node wakes once a tick, not once a message; up to one tick late, never early); 0 = each message at its own deadline (default: 0.0)"
     ),
     double_param!(
         "imu_rate_hz",
@@ -309,6 +321,12 @@ impl NodeParams {
             return Err(invalid(
                 "realtime_factor",
                 format!("{} is outside 0..1000", self.realtime_factor),
+            ));
+        }
+        if !(0.0..=1.0).contains(&self.publish_period_s) {
+            return Err(invalid(
+                "publish_period_s",
+                format!("{} is outside 0..1", self.publish_period_s),
             ));
         }
         self.topics.validate().map_err(|e| match e {

@@ -1,6 +1,10 @@
 //! The node's ROS publishers: one per catalogue topic ([`TopicId`]) that the run has, each
-//! offering the catalogue's QoS for the run's [`Delivery`]; together one
-//! [`Sink`] of [`TopicMessage`]s.
+//! offering the catalogue's QoS for the run's [`Delivery`].
+//!
+//! A message of a topic that no subscription has matched is not handed to DDS: every topic is
+//! volatile, so a subscriber that comes later would not get it anyway, and RustDDS's cost per
+//! write (a wake-up of its event loop thread) made the 5 kHz IMU topic most of the node's CPU
+//! even with nobody listening (issue 10).
 
 use ros2_client::qos::{Durability, History, Reliability, WhenFull};
 use ros2_client::{Message, MessageTypeName, Publisher};
@@ -12,7 +16,6 @@ use crate::msgs::sensor_msgs::Imu;
 use crate::recording;
 use crate::ros::{RosNode, RosNodeError};
 use crate::topics::{Delivery, TopicId, TopicMessage, TopicPayload};
-use gearbox_sim_core::sim::sink::Sink;
 
 /// The ros2-client type name of `pkg/msg/Type`.
 pub fn message_type_name(type_name: &str) -> MessageTypeName {
@@ -55,13 +58,13 @@ pub struct PublishError {
     pub topic: &'static str,
 }
 
-/// Messages a [`RosPublishers`] handled.
-#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
-pub struct PublishSummary {
-    /// Published.
-    pub published: u64,
-    /// Refused by the publisher.
-    pub failed: u64,
+/// What became of one message given to [`RosPublishers::publish`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Publication {
+    /// Handed to DDS for the matched subscriptions (or the run has no such topic).
+    Sent,
+    /// Not written: no subscription has matched the topic.
+    NoSubscriber,
 }
 
 /// The publishers of every output topic the run has.
@@ -74,7 +77,6 @@ pub struct RosPublishers {
     clock: Option<Publisher<Clock>>,
     spectrum: Option<Publisher<GearSpectrum>>,
     delivery: Delivery,
-    summary: PublishSummary,
 }
 
 impl RosPublishers {
@@ -96,7 +98,6 @@ impl RosPublishers {
             clock: None,
             spectrum: None,
             delivery,
-            summary: PublishSummary::default(),
         };
         let present: Vec<TopicId> = TopicId::present(fitted, with_clock).collect();
         let (sensor_topics, others): (Vec<TopicId>, Vec<TopicId>) =
@@ -132,53 +133,69 @@ impl RosPublishers {
         Ok(publishers)
     }
 
-    /// Publishes one message, by value. Unpaced runs await reliable back-pressure; paced ones
-    /// never wait (a message that cannot go out is dropped and counted).
-    pub async fn publish(&mut self, message: TopicMessage) -> Result<(), PublishError> {
-        let topic = message.topic();
-        let wait = self.delivery == Delivery::Unpaced;
-        let ok = match message.payload {
-            TopicPayload::Imu(s, m) => send(&self.imu[s.index()], m, wait).await,
-            TopicPayload::Vibration(s, m) => send(&self.vibration[s.index()], m, wait).await,
-            TopicPayload::Features(m) => send(&self.features, m, wait).await,
-            TopicPayload::GroundTruth(m) => send(&self.ground_truth, m, wait).await,
-            TopicPayload::Diagnostics(m) => send(&self.diagnostics, m, wait).await,
-            TopicPayload::Clock(m) => send(&self.clock, m, wait).await,
-            TopicPayload::Spectrum(m) => send(&self.spectrum, m, wait).await,
-        };
-        if ok {
-            self.summary.published += 1;
-            Ok(())
-        } else {
-            self.summary.failed += 1;
-            Err(PublishError { topic })
+    /// Whether a subscription has matched `topic` (false for a topic the run does not have).
+    pub fn has_subscriber(&self, topic: TopicId, node: &RosNode) -> bool {
+        fn matched<M: Message>(publisher: &Option<Publisher<M>>, node: &RosNode) -> bool {
+            publisher
+                .as_ref()
+                .is_some_and(|p| node.subscription_count(p) > 0)
+        }
+        match topic {
+            TopicId::DriverImu | TopicId::DrivenImu => {
+                let side = topic.side().expect("a sensor topic").index();
+                matched(&self.imu[side], node)
+            }
+            TopicId::DriverVibration | TopicId::DrivenVibration => {
+                let side = topic.side().expect("a sensor topic").index();
+                matched(&self.vibration[side], node)
+            }
+            TopicId::Features => matched(&self.features, node),
+            TopicId::GroundTruth => matched(&self.ground_truth, node),
+            TopicId::Diagnostics => matched(&self.diagnostics, node),
+            TopicId::Clock => matched(&self.clock, node),
+            TopicId::Spectrum => matched(&self.spectrum, node),
         }
     }
+
+    /// Publishes one message, by value, unless no subscription has matched its topic. Unpaced
+    /// runs await reliable back-pressure; paced ones never wait (a message that cannot go out
+    /// is an error, counted by the caller as dropped).
+    pub async fn publish(
+        &mut self,
+        message: TopicMessage,
+        node: &RosNode,
+    ) -> Result<Publication, PublishError> {
+        let topic = message.topic();
+        let wait = self.delivery == Delivery::Unpaced;
+        let sent = match message.payload {
+            TopicPayload::Imu(s, m) => send(&self.imu[s.index()], m, wait, node).await,
+            TopicPayload::Vibration(s, m) => send(&self.vibration[s.index()], m, wait, node).await,
+            TopicPayload::Features(m) => send(&self.features, m, wait, node).await,
+            TopicPayload::GroundTruth(m) => send(&self.ground_truth, m, wait, node).await,
+            TopicPayload::Diagnostics(m) => send(&self.diagnostics, m, wait, node).await,
+            TopicPayload::Clock(m) => send(&self.clock, m, wait, node).await,
+            TopicPayload::Spectrum(m) => send(&self.spectrum, m, wait, node).await,
+        };
+        sent.ok_or(PublishError { topic })
+    }
 }
 
-/// Sends on `publisher` if the run has it (a message of an absent topic counts as sent, as a
-/// topic nobody created has nobody to miss it).
-async fn send<M: Message>(publisher: &Option<Publisher<M>>, message: M, wait: bool) -> bool {
-    match publisher {
+/// Sends on `publisher` if the run has it and a subscription matched it; `None` when the
+/// publisher refused. A message of an absent topic counts as sent, as a topic nobody created
+/// has nobody to miss it.
+async fn send<M: Message>(
+    publisher: &Option<Publisher<M>>,
+    message: M,
+    wait: bool,
+    node: &RosNode,
+) -> Option<Publication> {
+    let sent = match publisher {
         None => true,
+        Some(p) if node.subscription_count(p) == 0 => return Some(Publication::NoSubscriber),
         Some(p) if wait => p.async_publish(message).await.is_ok(),
         Some(p) => p.publish(message).is_ok(),
-    }
-}
-
-impl Sink<TopicMessage> for RosPublishers {
-    type Summary = PublishSummary;
-    type Error = PublishError;
-
-    /// Publishes a copy of `message` (ROS publishers take messages by value; the node itself
-    /// uses [`RosPublishers::publish`] and gives up its message).
-    async fn send(&mut self, message: &TopicMessage) -> Result<(), PublishError> {
-        self.publish(message.clone()).await
-    }
-
-    fn finish(self) -> Result<PublishSummary, PublishError> {
-        Ok(self.summary)
-    }
+    };
+    sent.then_some(Publication::Sent)
 }
 
 #[cfg(test)]

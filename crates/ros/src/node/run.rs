@@ -19,7 +19,7 @@ use ros2_client::ParameterValue;
 use super::inputs::{InputTopic, LogRateLimit, screen_input};
 use super::pacing::{LatenessStats, Pacer};
 use super::params::{NODE_NAME, NodeParamError, NodeSetup, RuntimeChange, check_runtime_change};
-use super::publishers::{RosPublishers, message_type_name};
+use super::publishers::{Publication, RosPublishers, message_type_name};
 use crate::msgs::RosType;
 use crate::msgs::std_msgs::Float64;
 use crate::recording::{BagError, TopicBag, TopicBagLayout};
@@ -105,6 +105,8 @@ pub struct RunSummary {
     pub wall_s: f64,
     /// Messages published.
     pub published: u64,
+    /// Messages not written because no subscription had matched their topic.
+    pub unsubscribed: u64,
     /// Publication lateness against the deadlines.
     pub lateness: LatenessStats,
     /// The final status.
@@ -120,7 +122,7 @@ impl std::fmt::Display for RunSummary {
         let us = |d: Option<Duration>| d.map_or(f64::NAN, |d| d.as_secs_f64() * 1e6);
         write!(
             f,
-            "simulated {:.3} s in {:.3} s wall (factor {:.3}); {} messages published, {} late, {} dropped; \
+            "simulated {:.3} s in {:.3} s wall (factor {:.3}); {} messages published ({} more had no subscriber), {} late, {} dropped; \
              lateness median {:.0} us, p99 {:.0} us, max {:.0} us; simulation compute {:.1} % of wall time, longest chunk {:.2} ms; {} inputs rejected",
             self.simulated_s,
             self.wall_s,
@@ -130,6 +132,7 @@ impl std::fmt::Display for RunSummary {
                 f64::NAN
             },
             self.published,
+            self.unsubscribed,
             self.status.late_messages,
             self.status.dropped_messages,
             us(self.lateness.quantile(0.5)),
@@ -406,6 +409,7 @@ pub fn run(args: &RosArgs, options: &RunOptions) -> Result<RunSummary, NodeRunEr
         node: &mut node,
         logger: &logger,
         pacer,
+        publish_period: Duration::from_secs_f64(setup.node.publish_period_s),
         start,
         batch_ns,
         status: &status,
@@ -425,13 +429,14 @@ pub fn run(args: &RosArgs, options: &RunOptions) -> Result<RunSummary, NodeRunEr
         },
         lateness: LatenessStats::default(),
         published: 0,
+        unsubscribed: 0,
         window: (start, 0),
         last_due_ns: 0,
     };
     let result = smol::block_on(executor.run(publishing.run(&shutdown, crack_input, torque_input)));
-    let (lateness, published, last_due_ns) = {
+    let (lateness, published, unsubscribed, last_due_ns) = {
         let p = publishing;
-        (p.lateness, p.published, p.last_due_ns)
+        (p.lateness, p.published, p.unsubscribed, p.last_due_ns)
     };
 
     // Step 6: shutdown and the summary.
@@ -446,6 +451,7 @@ pub fn run(args: &RosArgs, options: &RunOptions) -> Result<RunSummary, NodeRunEr
         simulated_s: last_due_ns as f64 * 1e-9,
         wall_s,
         published,
+        unsubscribed,
         lateness,
         status: final_status,
         compute_s: outcome.compute.as_secs_f64(),
@@ -483,6 +489,7 @@ struct Publishing<'a> {
     node: &'a mut RosNode,
     logger: &'a RosLogger,
     pacer: Pacer,
+    publish_period: Duration,
     start: Instant,
     batch_ns: i64,
     status: &'a Mutex<SimulatorStatus>,
@@ -498,6 +505,7 @@ struct Publishing<'a> {
     book: RejectionBook,
     lateness: LatenessStats,
     published: u64,
+    unsubscribed: u64,
     /// Start of the current window of the achieved factor: (wall instant, due time).
     window: (Instant, i64),
     last_due_ns: i64,
@@ -530,7 +538,9 @@ impl Publishing<'_> {
 
             let wake = pending
                 .front()
-                .map(|m| start + self.pacer.deadline(m.due_ns))
+                .map(|m| {
+                    start + Pacer::wake_offset(self.pacer.deadline(m.due_ns), self.publish_period)
+                })
                 .unwrap_or_else(|| Instant::now() + Duration::from_secs(1));
             let chunks = self.chunks;
             futures::select! {
@@ -617,10 +627,21 @@ impl Publishing<'_> {
     ) -> Result<(), NodeRunError> {
         while let Some(front) = pending.front() {
             let now = self.start.elapsed();
-            if now < self.pacer.deadline(front.due_ns) {
+            // A message nobody takes (no subscription matched its topic, no bag, no live
+            // view) is let go at once: waiting for its deadline would cost the loop a wake-up
+            // per message (5000 a second for the IMU topic) for nothing.
+            let taken = self.recorder.is_some()
+                || self.live.is_some()
+                || self.publishers.has_subscriber(front.id(), self.node);
+            if taken && now < self.pacer.deadline(front.due_ns) {
                 break;
             }
             let message = pending.pop_front().expect("front exists");
+            if !taken {
+                self.unsubscribed += 1;
+                self.last_due_ns = self.last_due_ns.max(message.due_ns);
+                continue;
+            }
             let late = self.pacer.lateness(message.due_ns, now);
             if !self.pacer.is_unpaced() {
                 self.lateness.record(late);
@@ -645,12 +666,12 @@ impl Publishing<'_> {
             }
             let due_ns = message.due_ns;
             self.last_due_ns = self.last_due_ns.max(due_ns);
-            let ok = self.publishers.publish(message).await.is_ok();
+            let publication = self.publishers.publish(message, self.node).await;
             let mut s = self.status.lock().unwrap_or_else(|e| e.into_inner());
-            if ok {
-                self.published += 1;
-            } else {
-                s.dropped_messages += 1;
+            match publication {
+                Ok(Publication::Sent) => self.published += 1,
+                Ok(Publication::NoSubscriber) => self.unsubscribed += 1,
+                Err(_) => s.dropped_messages += 1,
             }
             // Achieved factor over windows of about one wall second.
             let wall = self.window.0.elapsed();

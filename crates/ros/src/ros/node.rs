@@ -502,6 +502,14 @@ impl RosNode {
             .map_err(|e| create_error(format!("publisher on {topic}"), e))
     }
 
+    /// How many subscriptions DDS has matched with `publisher` (one of this node's).
+    ///
+    /// ros2-client logs an error through the `log` crate while no subscription has ever
+    /// matched; the node installs no `log` logger, so that costs one level check.
+    pub fn subscription_count<M: Message>(&self, publisher: &Publisher<M>) -> usize {
+        publisher.get_subscription_count(&self.node)
+    }
+
     /// A subscription to `M` on `topic` (resolved and remapped) with the given QoS.
     pub fn subscription<M: Message + 'static>(
         &mut self,
