@@ -24,6 +24,7 @@ use gauss_quad::GaussLegendre;
 
 use super::involute::GearGeometry;
 use super::params::MaterialParams;
+use super::tooth_fault::FlankDamage;
 
 /// Quadrature resolution of the section-moment tables.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -126,6 +127,8 @@ pub struct SectionMoments {
     base_point_height_m: f64,
     tip_alpha_rad: f64,
     crack: Option<CrackSection>,
+    /// A spall, pits or a chip on the loaded flank (never together with a crack).
+    damage: Option<FlankDamage>,
     /// Panel edges in increasing alpha (tip to root); `edges.len() = panels + 1`.
     edges: Vec<f64>,
     /// Tian's alpha of the kinks of the section thickness (where h = h_q and h = h_root): the
@@ -140,6 +143,24 @@ impl SectionMoments {
     /// Builds the table for a gear's tooth, healthy (`crack = None`) or cracked. The caller
     /// checks that the remaining ligament is positive under every load position.
     pub fn new(gear: &GearGeometry, crack: Option<CrackSection>, quadrature: Quadrature) -> Self {
+        Self::build(gear, crack, None, quadrature)
+    }
+
+    /// Builds the table for a tooth with a spall, pits or a chip (docs/design/faults.md).
+    pub(crate) fn with_damage(
+        gear: &GearGeometry,
+        damage: FlankDamage,
+        quadrature: Quadrature,
+    ) -> Self {
+        Self::build(gear, None, Some(damage), quadrature)
+    }
+
+    fn build(
+        gear: &GearGeometry,
+        crack: Option<CrackSection>,
+        damage: Option<FlankDamage>,
+        quadrature: Quadrature,
+    ) -> Self {
         let tip = gear.tip_alpha_rad;
         let root = gear.root_alpha_rad;
         // The section thickness has kinks where h = h_q (the end of the cracked region, g_c) and
@@ -157,6 +178,15 @@ impl SectionMoments {
                     ));
                 }
             }
+        }
+        if let Some(damage) = &damage {
+            // The flank point at Tian's alpha has roll distance r_b (alpha_2 - alpha).
+            breaks.extend(
+                damage
+                    .breaks_roll_m()
+                    .into_iter()
+                    .map(|roll| gear.base_half_angle_rad - roll / gear.base_radius_m),
+            );
         }
         breaks.retain(|&b| b > tip && b < root);
         breaks.sort_by(f64::total_cmp);
@@ -195,6 +225,7 @@ impl SectionMoments {
             base_point_height_m: gear.base_point_height_m(),
             tip_alpha_rad: tip,
             crack,
+            damage,
             kinks,
             suffix: Vec::new(),
             rule: GaussRule::new(quadrature.nodes_per_panel),
@@ -248,6 +279,13 @@ impl SectionMoments {
         let height = r_b * (cos_a - lever * sin_a) - self.base_point_height_m;
         let dy = r_b * lever * cos_a;
         let thickness = self.thickness_m(half);
+        if let Some(damage) = &self.damage {
+            let strip = damage.removed_at(r_b * lever);
+            let (area, inertia) = damage.section_per_width(thickness, strip);
+            let m0 = dy / inertia;
+            let m1 = m0 * height;
+            return [m0, m1, m1 * height, dy / area];
+        }
         let m0 = 12.0 * dy / (thickness * thickness * thickness);
         let m1 = m0 * height;
         [m0, m1, m1 * height, dy / thickness]

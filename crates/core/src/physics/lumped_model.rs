@@ -30,6 +30,7 @@ use super::housing::SensorLocation;
 use super::involute::{PairGeometry, tooth_of_pair};
 use super::mesh_stiffness::MeshStiffness;
 use super::params::{GearPairParams, GearSide, MaterialParams, ToothCrack};
+use super::tooth_fault::ToothFault;
 
 /// Number of state entries of the gear pair alone (the seed's model, no housing).
 pub const STATE_LEN: usize = 10;
@@ -479,6 +480,8 @@ pub struct LumpedModel {
     mean_force_per_load_n_per_nm: f64,
     mean_stiffness_n_per_m: f64,
     jumps: JumpPhases,
+    /// The jump fractions of the healthy mesh (before the faults' own).
+    base_jump_fractions: Vec<f64>,
     /// 1/m_p, 1/m_g (1/kg): precomputed, the derivative is on the hot path.
     inverse_mass_per_kg: [f64; 2],
     layout: Layout,
@@ -534,12 +537,14 @@ impl LumpedModel {
             driver_torque_ratio: rp / rg,
             mean_force_per_load_n_per_nm: 1.0 / rg,
             mean_stiffness_n_per_m: 0.0,
+            base_jump_fractions: fractions.clone(),
             jumps: JumpPhases { fractions },
             inverse_mass_per_kg: [1.0 / dynamics.driver_mass_kg, 1.0 / dynamics.driven_mass_kg],
             layout: Layout::new(dynamics),
             params: dynamics.clone(),
             mesh,
         };
+        model.refresh_jumps();
         model.refresh_means();
         Ok(model)
     }
@@ -550,6 +555,31 @@ impl LumpedModel {
         self.mesh.set_cracks(cracks)?;
         self.refresh_means();
         Ok(())
+    }
+
+    /// Replaces the faults other than cracks (spall, pitting, chip, missing tooth; zero
+    /// severity is exactly healthy). The steps are also split where a spall's edge makes the
+    /// stiffness jump. On error nothing changes.
+    pub fn set_faults(&mut self, faults: &[ToothFault]) -> Result<(), PhysicsError> {
+        self.mesh.set_faults(faults)?;
+        self.refresh_jumps();
+        self.refresh_means();
+        Ok(())
+    }
+
+    fn refresh_jumps(&mut self) {
+        let g = self.mesh.geometry();
+        let (start, pitch) = (g.contact_start_m, g.base_pitch_m);
+        let mut fractions = self.base_jump_fractions.clone();
+        fractions.extend(
+            self.mesh
+                .fault_jump_positions_m()
+                .into_iter()
+                .map(|s| ((s - start) / pitch).rem_euclid(1.0)),
+        );
+        fractions.sort_by(f64::total_cmp);
+        fractions.dedup();
+        self.jumps = JumpPhases { fractions };
     }
 
     fn refresh_means(&mut self) {
@@ -619,6 +649,10 @@ impl LumpedModel {
                 let mut out = (0.0, 0.0, 0.0);
                 for i in 0..contact.count {
                     let s = contact.position_m[i];
+                    // No pair carries load (a missing tooth's gap): no friction.
+                    if contact.stiffness_n_per_m == 0.0 {
+                        break;
+                    }
                     let w = sign(s) * contact.pair_stiffness_n_per_m[i] / contact.stiffness_n_per_m;
                     out.0 += w;
                     out.1 += w * s;

@@ -16,6 +16,7 @@ use super::compliance::{
 };
 use super::involute::{PairGeometry, tooth_of_pair};
 use super::params::{GearPairParams, GearSide, MaterialParams, RootModel, ToothCrack};
+use super::tooth_fault::{FaultKind, FlankDamage, ToothFault, union_length};
 
 /// Stiffness of the parts of one loaded tooth (N/m); the beam parts are for the full face width.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -66,6 +67,15 @@ pub struct MeshContact {
     pub pair_stiffness_n_per_m: [f64; 2],
     /// Total mesh stiffness k_m (N/m).
     pub stiffness_n_per_m: f64,
+}
+
+/// A tooth with a spall, pits, a chip, or missing (`damage` and `sections` are `None`).
+#[derive(Debug, Clone)]
+struct FaultyTooth {
+    fault: ToothFault,
+    damage: Option<FlankDamage>,
+    sections: Option<SectionMoments>,
+    table: Option<ComplianceTable>,
 }
 
 #[derive(Debug, Clone)]
@@ -185,6 +195,8 @@ pub struct MeshStiffness {
     /// Fillet foundations: [driver, driven]; `None` for the clamped-at-base model.
     foundation: [Option<FilletFoundation>; 2],
     cracks: Vec<CrackedTooth>,
+    /// Teeth with other faults (none of zero severity: those are exactly healthy).
+    faults: Vec<FaultyTooth>,
     /// The tooth whose pair's entry into contact is angle 0 of a revolution table.
     reference: (GearSide, u32),
     /// Healthy tooth compliances on the LOA grid ([driver, driven]), when tabulated.
@@ -222,6 +234,7 @@ impl MeshStiffness {
             healthy,
             foundation,
             cracks: Vec::new(),
+            faults: Vec::new(),
             reference: (GearSide::Driven, 0),
             healthy_tables: None,
         };
@@ -242,6 +255,185 @@ impl MeshStiffness {
             cracked.table = Some(self.cracked_table(cracked));
         }
         self.cracks = cracks;
+        let mut faults = std::mem::take(&mut self.faults);
+        for faulty in &mut faults {
+            faulty.table = self.faulty_table(faulty);
+        }
+        self.faults = faults;
+    }
+
+    fn faulty_table(&self, faulty: &FaultyTooth) -> Option<ComplianceTable> {
+        let (damage, _) = faulty.damage.as_ref().zip(faulty.sections.as_ref())?;
+        let side = faulty.fault.gear;
+        let kinks_m: Vec<f64> = damage
+            .breaks_roll_m()
+            .into_iter()
+            .map(|roll| self.position_of_roll_m(side, roll))
+            .collect();
+        Some(self.build_table(&kinks_m, |s| {
+            self.exact_faulty_compliance_m_per_n(side, faulty, s)
+        }))
+    }
+
+    /// LOA position at which the tooth of `side` is loaded at roll distance `roll_m` from its
+    /// base circle's tangent point.
+    fn position_of_roll_m(&self, side: GearSide, roll_m: f64) -> f64 {
+        match side {
+            GearSide::Driver => roll_m,
+            GearSide::Driven => self.geometry.line_of_action_m - roll_m,
+        }
+    }
+
+    /// Roll distance of the contact on the tooth of `side` at LOA position `position_m`.
+    #[inline]
+    fn roll_of_position_m(&self, side: GearSide, position_m: f64) -> f64 {
+        match side {
+            GearSide::Driver => position_m,
+            GearSide::Driven => self.geometry.line_of_action_m - position_m,
+        }
+    }
+
+    /// Replaces the faults other than cracks (spall, pitting, chip, missing tooth). Faults of
+    /// zero severity are dropped: the tooth is then exactly healthy. A tooth carries one fault
+    /// (a crack of depth > 0 counts). On error the old faults stay in effect.
+    pub fn set_faults(&mut self, faults: &[ToothFault]) -> Result<(), PhysicsError> {
+        let mut built = Vec::with_capacity(faults.len());
+        for (index, fault) in faults.iter().enumerate() {
+            let gear = self.geometry.gear(fault.gear);
+            if fault.tooth >= gear.teeth {
+                return Err(PhysicsError::InvalidFault(format!(
+                    "{} tooth {} does not exist on the {} gear ({} teeth: 0..{})",
+                    fault.kind.as_str(),
+                    fault.tooth,
+                    fault.gear.as_str(),
+                    gear.teeth,
+                    gear.teeth - 1
+                )));
+            }
+            if faults[..index]
+                .iter()
+                .any(|f| f.gear == fault.gear && f.tooth == fault.tooth && !f.is_healthy())
+                && !fault.is_healthy()
+            {
+                return Err(PhysicsError::InvalidFault(format!(
+                    "tooth {} of the {} gear carries two faults; give each fault its own tooth",
+                    fault.tooth,
+                    fault.gear.as_str()
+                )));
+            }
+            if !fault.is_healthy()
+                && self.cracks.iter().any(|c| {
+                    c.crack.gear == fault.gear
+                        && c.crack.tooth == fault.tooth
+                        && !c.crack.is_healthy()
+                })
+            {
+                return Err(PhysicsError::InvalidFault(format!(
+                    "tooth {} of the {} gear is cracked; a {} needs another tooth",
+                    fault.tooth,
+                    fault.gear.as_str(),
+                    fault.kind.as_str()
+                )));
+            }
+            let damage = match &fault.kind {
+                FaultKind::Missing => None,
+                _ => Some(FlankDamage::new(fault, gear, self.geometry.face_width_m)?),
+            };
+            if fault.is_healthy() {
+                continue;
+            }
+            let sections = damage
+                .clone()
+                .map(|d| SectionMoments::with_damage(gear, d, self.quadrature));
+            let mut faulty = FaultyTooth {
+                fault: fault.clone(),
+                damage,
+                sections,
+                table: None,
+            };
+            if self.healthy_tables.is_some() {
+                faulty.table = self.faulty_table(&faulty);
+            }
+            built.push(faulty);
+        }
+        self.faults = built;
+        Ok(())
+    }
+
+    /// The faults in effect (zero-severity ones dropped).
+    pub fn faults(&self) -> impl Iterator<Item = &ToothFault> {
+        self.faults.iter().map(|f| &f.fault)
+    }
+
+    /// LOA positions (within the path of contact) where the pair stiffness jumps because a
+    /// fault's edge is passed (a spall's): the dynamics splits its steps there.
+    pub fn fault_jump_positions_m(&self) -> Vec<f64> {
+        let g = &self.geometry;
+        self.faults
+            .iter()
+            .filter_map(|f| f.damage.as_ref().map(|d| (f.fault.gear, d)))
+            .flat_map(|(side, d)| {
+                d.contact_jumps_roll_m()
+                    .into_iter()
+                    .map(move |roll| (side, roll))
+            })
+            .map(|(side, roll)| self.position_of_roll_m(side, roll))
+            .filter(|&s| s > g.contact_start_m && s < g.contact_end_m)
+            .collect()
+    }
+
+    fn faulty_tooth(&self, side: GearSide, tooth: u32) -> Option<&FaultyTooth> {
+        self.faults
+            .iter()
+            .find(|f| f.fault.gear == side && f.fault.tooth == tooth)
+    }
+
+    fn exact_faulty_compliance_m_per_n(
+        &self,
+        side: GearSide,
+        faulty: &FaultyTooth,
+        position_m: f64,
+    ) -> f64 {
+        let Some(sections) = &faulty.sections else {
+            return f64::INFINITY;
+        };
+        let a1 = self.geometry.load_angle_rad(side, position_m);
+        let w = self.geometry.face_width_m;
+        let foundation = self.foundation[side.index()]
+            .map_or(0.0, |f| f.compliance_m_per_n(a1, w, &self.material));
+        sections.compliances(a1, w, &self.material).total_m_per_n() + foundation
+    }
+
+    /// Hertz compliance (m/N) of the pair of `driver_tooth` and `driven_tooth` at LOA position
+    /// `position_m`: the contact line loses the face intervals a fault removes there (the union
+    /// over both teeth); `k_h` is proportional to the remaining width.
+    #[inline]
+    fn hertz_compliance_at(&self, driver_tooth: u32, driven_tooth: u32, position_m: f64) -> f64 {
+        if self.faults.is_empty() {
+            return self.hertz_compliance_m_per_n;
+        }
+        let mut gaps = Vec::new();
+        for (side, tooth) in [
+            (GearSide::Driver, driver_tooth),
+            (GearSide::Driven, driven_tooth),
+        ] {
+            if let Some(damage) = self
+                .faulty_tooth(side, tooth)
+                .and_then(|f| f.damage.as_ref())
+            {
+                damage.contact_gaps(self.roll_of_position_m(side, position_m), &mut gaps);
+            }
+        }
+        if gaps.is_empty() {
+            return self.hertz_compliance_m_per_n;
+        }
+        let w = self.geometry.face_width_m;
+        let remaining = w - union_length(&mut gaps);
+        if remaining <= 0.0 {
+            f64::INFINITY
+        } else {
+            self.hertz_compliance_m_per_n * w / remaining
+        }
     }
 
     /// Whether [`Self::tabulate`] is in effect.
@@ -282,6 +474,15 @@ impl MeshStiffness {
         let mut built = Vec::with_capacity(cracks.len());
         for (index, crack) in cracks.iter().enumerate() {
             self.check_crack(crack)?;
+            if !crack.is_healthy() && self.faulty_tooth(crack.gear, crack.tooth).is_some() {
+                return Err(PhysicsError::InvalidCrack(format!(
+                    "tooth {} of the {} gear already has a {}; crack another tooth",
+                    crack.tooth,
+                    crack.gear.as_str(),
+                    self.faulty_tooth(crack.gear, crack.tooth)
+                        .map_or("fault", |f| f.fault.kind.as_str())
+                )));
+            }
             if cracks[..index]
                 .iter()
                 .any(|c| c.gear == crack.gear && c.tooth == crack.tooth)
@@ -409,6 +610,9 @@ impl MeshStiffness {
         for crack in &self.cracks {
             period = lcm(period, teeth(crack.crack.gear));
         }
+        for fault in &self.faults {
+            period = lcm(period, teeth(fault.fault.gear));
+        }
         period
     }
 
@@ -424,6 +628,25 @@ impl MeshStiffness {
         let w = self.geometry.face_width_m;
         let foundation_compliance = self.foundation[side.index()]
             .map_or(0.0, |f| f.compliance_m_per_n(a1, w, &self.material));
+        if let Some(faulty) = self.faulty_tooth(side, tooth) {
+            let Some(sections) = &faulty.sections else {
+                return ToothStiffness {
+                    bending_n_per_m: 0.0,
+                    shear_n_per_m: 0.0,
+                    axial_n_per_m: 0.0,
+                    beam_n_per_m: 0.0,
+                    foundation_n_per_m: 0.0,
+                };
+            };
+            let b = sections.compliances(a1, w, &self.material);
+            return ToothStiffness {
+                bending_n_per_m: 1.0 / b.bending_m_per_n,
+                shear_n_per_m: 1.0 / b.shear_m_per_n,
+                axial_n_per_m: 1.0 / b.axial_m_per_n,
+                beam_n_per_m: 1.0 / b.total_m_per_n(),
+                foundation_n_per_m: 1.0 / foundation_compliance,
+            };
+        }
         let beams: Vec<BeamCompliance> = match self.cracked_tooth(side, tooth) {
             Some(cracked) => cracked
                 .strips
@@ -447,6 +670,12 @@ impl MeshStiffness {
     /// from the tables when tabulated.
     #[inline]
     fn tooth_compliance_m_per_n(&self, side: GearSide, tooth: u32, position_m: f64) -> f64 {
+        if let Some(faulty) = self.faulty_tooth(side, tooth) {
+            return match &faulty.table {
+                Some(table) => table.at(position_m),
+                None => self.exact_faulty_compliance_m_per_n(side, faulty, position_m),
+            };
+        }
         let cracked = self.cracked_tooth(side, tooth);
         if let Some(tables) = &self.healthy_tables {
             return match cracked.and_then(|c| c.table.as_ref()) {
@@ -493,7 +722,7 @@ impl MeshStiffness {
     pub fn pair_stiffness_n_per_m(&self, pair_index: i64, position_m: f64) -> f64 {
         let driver_tooth = tooth_of_pair(pair_index, self.geometry.driver.teeth);
         let driven_tooth = tooth_of_pair(pair_index, self.geometry.driven.teeth);
-        1.0 / (self.hertz_compliance_m_per_n
+        1.0 / (self.hertz_compliance_at(driver_tooth, driven_tooth, position_m)
             + self.tooth_compliance_m_per_n(GearSide::Driver, driver_tooth, position_m)
             + self.tooth_compliance_m_per_n(GearSide::Driven, driven_tooth, position_m))
     }
@@ -508,7 +737,7 @@ impl MeshStiffness {
             driven_tooth,
             position_m,
             stiffness_n_per_m: self.pair_stiffness_n_per_m(pair_index, position_m),
-            hertz_n_per_m: 1.0 / self.hertz_compliance_m_per_n,
+            hertz_n_per_m: 1.0 / self.hertz_compliance_at(driver_tooth, driven_tooth, position_m),
             driver: self.tooth_stiffness(GearSide::Driver, driver_tooth, position_m),
             driven: self.tooth_stiffness(GearSide::Driven, driven_tooth, position_m),
         }

@@ -16,6 +16,7 @@ pub mod mesh_stiffness;
 pub mod params;
 pub mod simulator;
 pub mod stiffness_table;
+pub mod tooth_fault;
 pub mod transition;
 
 pub use analog_filter::{MAX_SENSOR_FILTERS, SensorFilterParams, quintic_hermite};
@@ -33,6 +34,7 @@ pub use params::{GearPairParams, GearSide, MaterialParams, RootModel, ToothCrack
 pub use simulator::{
     CrackShape, DynamicsSample, DynamicsSimulator, FastModeStatus, IntegratorMode, SimulationParams,
 };
+pub use tooth_fault::{Chip, FaultKind, Pitting, Spall, ToothFault};
 pub use transition::TransitionTable;
 
 /// Errors of the physics layer.
@@ -54,6 +56,9 @@ pub enum PhysicsError {
     /// A crack specification is invalid.
     #[error("invalid crack: {0}")]
     InvalidCrack(String),
+    /// A fault other than a crack (spall, pitting, chip, missing tooth) is invalid.
+    #[error("invalid fault: {0}")]
+    InvalidFault(String),
     /// A run-time input (profile or setter value) is not acceptable.
     #[error("input {field}: {reason}")]
     InvalidInput {

@@ -18,5 +18,6 @@ mod signal_streaming;
 mod signal_support;
 mod signal_tsa;
 mod sim_engine;
+mod stiffness_faults;
 mod stiffness_invariants;
 mod stiffness_published;
