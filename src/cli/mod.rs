@@ -96,6 +96,10 @@ pub struct ConfigArgs {
     /// Crack inclination in degrees (overrides the file).
     #[arg(long, value_name = "A", allow_negative_numbers = true)]
     pub crack_angle_deg: Option<f64>,
+    /// Set any gearbox parameter (`gearbox_sim params`), value as in a params file, e.g.
+    /// `--set spall.depth_m=0.0002`; repeatable, applied after the file and in order.
+    #[arg(long = "set", value_name = "NAME=VALUE", allow_hyphen_values = true)]
+    pub set: Vec<String>,
 }
 
 impl ConfigArgs {
@@ -120,6 +124,19 @@ impl ConfigArgs {
             if let Some(v) = value {
                 config.apply(name, &ParamValue::Double(*v), &ValueSource::CommandLine)?;
             }
+        }
+        for assignment in &self.set {
+            let invalid = |reason: String| ConfigError::Invalid {
+                name: assignment.clone(),
+                origin: ValueSource::CommandLine,
+                reason,
+            };
+            let (name, text) = assignment
+                .split_once('=')
+                .ok_or_else(|| invalid("--set takes NAME=VALUE".into()))?;
+            let value = ParamValue::from_yaml_text(text)
+                .map_err(|e| invalid(format!("value `{text}`: {e}")))?;
+            config.apply(name.trim(), &value, &ValueSource::CommandLine)?;
         }
         config.validate_from(&ValueSource::CommandLine)
     }

@@ -94,8 +94,30 @@ pub const COLUMNS: [&str; 17] = [
     "cracked_tooth_beam_k_n_per_m",
 ];
 
+/// One fault beside the crack in the report (zero-severity faults are not listed).
+pub struct FaultSummary {
+    /// `spall`, `pitting`, `chip` or `missing_tooth`.
+    pub kind: &'static str,
+    /// Its gear.
+    pub gear: gearbox_sim_core::physics::GearSide,
+    /// Its tooth.
+    pub tooth: u32,
+    /// Its severity: depth (spall, m), pit count, chip length (m), 1 for a missing tooth.
+    pub severity: f64,
+}
+
+/// The per-fault columns appended after [`COLUMNS`] for each active fault, `{kind}_` first.
+pub const FAULT_COLUMNS: [&str; 4] = [
+    "pair_in_contact",
+    "pair_k_n_per_m",
+    "pair_hertz_k_n_per_m",
+    "tooth_beam_k_n_per_m",
+];
+
 /// Everything the command computes.
 pub struct StiffnessReport {
+    /// The active faults beside the crack, in the order of the rows' fault columns.
+    pub faults: Vec<FaultSummary>,
     /// The configuration used.
     pub config: GearboxConfig,
     /// The sampled revolution.
@@ -118,12 +140,30 @@ pub fn compute(
     step_deg: f64,
 ) -> Result<StiffnessReport, StiffnessCommandError> {
     let cracks = config.crack.to_cracks();
-    let engine = MeshStiffness::new(
+    let mut engine = MeshStiffness::new(
         &config.gears,
         &config.material,
         &cracks,
         Quadrature::default(),
     )?;
+    engine.set_faults(&config.faults.to_faults())?;
+    let faults = engine
+        .faults()
+        .map(|f| {
+            let severity = config
+                .faults
+                .active()
+                .into_iter()
+                .find(|a| a.1 == f.gear && a.2 == f.tooth)
+                .map_or(0.0, |a| a.3);
+            FaultSummary {
+                kind: f.kind.as_str(),
+                gear: f.gear,
+                tooth: f.tooth,
+                severity,
+            }
+        })
+        .collect();
     let healthy_cracks: Vec<_> = cracks
         .iter()
         .map(|c| gearbox_sim_core::physics::ToothCrack {
@@ -174,7 +214,42 @@ pub fn compute(
         max_n_per_m: max,
         table,
         config,
+        faults,
     })
+}
+
+/// The column names with the per-fault columns of `report`.
+fn columns(report: &StiffnessReport) -> Vec<String> {
+    let mut names: Vec<String> = COLUMNS.iter().map(|c| (*c).to_owned()).collect();
+    for fault in &report.faults {
+        names.extend(FAULT_COLUMNS.iter().map(|c| format!("{}_{c}", fault.kind)));
+    }
+    names
+}
+
+/// The per-fault values of a row (pair in contact 0/1, pair k, Hertz k, the faulty tooth's
+/// beam k), after the values of [`row_values`].
+fn fault_values(
+    report: &StiffnessReport,
+    row: &gearbox_sim_core::physics::stiffness_table::StiffnessRow,
+) -> Vec<Option<f64>> {
+    report
+        .faults
+        .iter()
+        .zip(&row.fault_pairs)
+        .flat_map(|(fault, pair)| {
+            let tooth = pair.as_ref().map(|p| match fault.gear {
+                gearbox_sim_core::physics::GearSide::Driver => &p.driver,
+                gearbox_sim_core::physics::GearSide::Driven => &p.driven,
+            });
+            [
+                Some(if pair.is_some() { 1.0 } else { 0.0 }),
+                pair.as_ref().map(|p| p.stiffness_n_per_m),
+                pair.as_ref().map(|p| p.hertz_n_per_m),
+                tooth.map(|t| t.beam_n_per_m),
+            ]
+        })
+        .collect()
 }
 
 fn row_values(
@@ -221,17 +296,22 @@ fn format_angle(deg: f64) -> String {
 
 /// Writes the report as CSV.
 pub fn write_csv(report: &StiffnessReport, out: &mut dyn Write) -> std::io::Result<()> {
-    writeln!(out, "{}", COLUMNS.join(","))?;
+    writeln!(out, "{}", columns(report).join(","))?;
     let driver = report.table.reference_tooth.0 == gearbox_sim_core::physics::GearSide::Driver;
     let mut line = String::new();
     for row in &report.table.rows {
         line.clear();
-        for (i, value) in row_values(row, driver).iter().enumerate() {
+        let mut values = row_values(row, driver).to_vec();
+        values.extend(fault_values(report, row));
+        for (i, value) in values.iter().enumerate() {
             if i > 0 {
                 line.push(',');
             }
+            let count_column = i == 2
+                || i == 4
+                || (i >= COLUMNS.len() && (i - COLUMNS.len()) % FAULT_COLUMNS.len() == 0);
             match value {
-                Some(v) if i == 2 || i == 4 => line.push_str(&format!("{}", *v as u32)),
+                Some(v) if count_column => line.push_str(&format!("{}", *v as u32)),
                 Some(v) if i == 0 => line.push_str(&format_angle(*v)),
                 Some(v) => line.push_str(&format!("{v}")),
                 None => {}
@@ -250,26 +330,29 @@ pub fn write_json(report: &StiffnessReport, out: &mut dyn Write) -> std::io::Res
         .rows
         .iter()
         .map(|row| {
-            let values = row_values(row, driver);
-            let map: serde_json::Map<String, serde_json::Value> = COLUMNS
-                .iter()
+            let mut values = row_values(row, driver).to_vec();
+            values.extend(fault_values(report, row));
+            let map: serde_json::Map<String, serde_json::Value> = columns(report)
+                .into_iter()
                 .zip(values)
                 .enumerate()
                 .map(|(i, (name, value))| {
+                    let flag = i == 4
+                        || (i >= COLUMNS.len() && (i - COLUMNS.len()) % FAULT_COLUMNS.len() == 0);
                     let v = match value {
                         Some(v) if i == 2 => serde_json::Value::from(v as u32),
-                        Some(v) if i == 4 => serde_json::Value::Bool(v > 0.0),
+                        Some(v) if flag => serde_json::Value::Bool(v > 0.0),
                         Some(v) => json_number(v),
                         None => serde_json::Value::Null,
                     };
-                    ((*name).to_owned(), v)
+                    (name, v)
                 })
                 .collect();
             serde_json::Value::Object(map)
         })
         .collect();
     let crack = &report.config.crack;
-    let doc = serde_json::json!({
+    let mut doc = serde_json::json!({
         "contact_ratio": report.contact_ratio,
         "mesh_frequency_hz": report.mesh_frequency_hz,
         "k_mesh_mean_n_per_m": report.mean_n_per_m,
@@ -285,6 +368,21 @@ pub fn write_json(report: &StiffnessReport, out: &mut dyn Write) -> std::io::Res
         },
         "rows": rows,
     });
+    // Only with faults beside the crack, so that the crack-only document stays as it was.
+    if !report.faults.is_empty() {
+        doc["faults"] = report
+            .faults
+            .iter()
+            .map(|f| {
+                serde_json::json!({
+                    "kind": f.kind,
+                    "gear": f.gear.as_str(),
+                    "tooth": f.tooth,
+                    "severity": f.severity,
+                })
+            })
+            .collect();
+    }
     serde_json::to_writer(&mut *out, &doc)?;
     writeln!(out)
 }
@@ -306,20 +404,40 @@ pub fn plot(
             .collect(),
     };
     let crack = &report.config.crack;
-    let title = format!(
+    let mut title = format!(
         "Mesh stiffness over one revolution of the {} gear (tooth {} cracked, q0 = {} mm, {} deg)",
         crack.gear.as_str(),
         crack.tooth,
         crack.depth_m * 1e3,
         crack.angle_deg
     );
+    if !report.faults.is_empty() {
+        let list: Vec<String> = report
+            .faults
+            .iter()
+            .map(|f| format!("{} on {} tooth {}", f.kind, f.gear.as_str(), f.tooth))
+            .collect();
+        title = format!(
+            "Mesh stiffness over {:.0} deg of driver angle (q0 = {} mm; {})",
+            report.table.period_deg,
+            crack.depth_m * 1e3,
+            list.join(", ")
+        );
+    }
     let chart = Chart::new(
         &title,
         "driver angle from the cracked pair's entry [deg]",
         "k_mesh [1e8 N/m]",
         vec![
             to_series("healthy", &|r| r.k_mesh_healthy_n_per_m),
-            to_series("cracked", &|r| r.k_mesh_n_per_m),
+            to_series(
+                if report.faults.is_empty() {
+                    "cracked"
+                } else {
+                    "faulty"
+                },
+                &|r| r.k_mesh_n_per_m,
+            ),
         ],
     );
     draw_charts(path, &[chart], 1400, 600)

@@ -261,3 +261,70 @@ fn closed_stdout_is_not_an_error() {
         String::from_utf8_lossy(&out.stderr)
     );
 }
+
+/// Faults beside the crack through `--set` and a params file: per-fault columns and the
+/// `faults` summary; a missing tooth leaves rows with no load-carrying pair; bad fault
+/// parameters are named (docs/design/faults.md).
+#[test]
+fn faults_add_their_breakdown() {
+    let out = run(&[
+        "stiffness",
+        "--set",
+        "spall.depth_m=0.0002",
+        "--set",
+        "spall.width_m=0.01",
+        "--set",
+        "missing_tooth.tooth=7",
+    ]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    let text = stdout(&out);
+    let mut lines = text.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let col = |name: &str| header.iter().position(|h| *h == name).unwrap();
+    let rows: Vec<Vec<&str>> = lines.map(|l| l.split(',').collect()).collect();
+    assert_eq!(rows.len(), 3000);
+    let spall_k = col("spall_pair_k_n_per_m");
+    let healthy = col("k_mesh_healthy_n_per_m");
+    let mesh = col("k_mesh_n_per_m");
+    // The spalled pair (driven tooth 0) is in contact from angle 0 for eps mesh cycles.
+    assert_eq!(rows[0][col("spall_pair_in_contact")], "1");
+    assert_eq!(rows[300][spall_k], "");
+    let lower = rows
+        .iter()
+        .filter(|r| r[mesh].parse::<f64>().unwrap() < 0.99 * r[healthy].parse::<f64>().unwrap())
+        .count();
+    assert!(lower > 10, "{lower}");
+    // Missing tooth 7: zero mesh stiffness for 0.37 of a 12 deg mesh cycle (~44 rows).
+    let zero = rows.iter().filter(|r| r[mesh] == "0").count();
+    assert!((40..=50).contains(&zero), "{zero}");
+
+    let dir = tempfile::tempdir().unwrap();
+    let file = write(
+        dir.path(),
+        "faults.yaml",
+        "/gearbox_sim:\n  ros__parameters:\n    chip.tooth: 3\n    chip.length_m: 0.001\n",
+    );
+    let out = run(&["stiffness", "--params-file", &file, "--format", "json"]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    let doc: serde_json::Value = serde_json::from_str(&stdout(&out)).unwrap();
+    assert_eq!(doc["faults"][0]["kind"], "chip");
+    assert_eq!(doc["faults"][0]["tooth"], 3);
+    assert!(doc["rows"][0].get("chip_tooth_beam_k_n_per_m").is_some());
+
+    for (args, named) in [
+        (vec!["--set", "spall.depth_m=0.01"], "spall"),
+        (vec!["--set", "chip.tooth=30"], "chip.tooth"),
+        (
+            vec!["--set", "spall.depth_m=1e-4", "--set", "pitting.count=3"],
+            "pitting.tooth",
+        ),
+        (vec!["--set", "spal.depth_m=1e-4"], "spall.depth_m"),
+        (vec!["--set", "spall.depth_m"], "NAME=VALUE"),
+    ] {
+        let mut full = vec!["stiffness"];
+        full.extend(args);
+        let out = run(&full);
+        assert_eq!(out.status.code(), Some(2), "{full:?}");
+        assert!(stderr(&out).contains(named), "{full:?}: {}", stderr(&out));
+    }
+}

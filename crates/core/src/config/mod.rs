@@ -6,12 +6,14 @@
 //! command line tools and the node: [`GearboxConfig::load`] reads the sections of a ROS 2 params
 //! file that apply to a node name, applies them over the defaults, and validates once.
 
+pub mod faults;
 pub mod params_file;
 pub mod ros_names;
 pub mod value;
 
 use std::path::{Path, PathBuf};
 
+pub use faults::{ChipConfig, FaultsConfig, MissingToothConfig, PittingConfig, SpallConfig};
 pub use params_file::{ParamAssignment, ParamsFileError, read_params_file};
 pub use value::{ParamKind, ParamValue};
 
@@ -247,6 +249,8 @@ pub struct GearboxConfig {
     pub material: MaterialParams,
     /// Crack(s) (`crack_depth_m`, `crack_angle_deg`, `crack.*`).
     pub crack: CrackConfig,
+    /// Faults beside the crack (`spall.*`, `pitting.*`, `chip.*`, `missing_tooth.*`).
+    pub faults: FaultsConfig,
     /// Operating point (`load_torque_nm`, `driver_speed_rpm`).
     pub operating: OperatingPoint,
     /// Dynamic model (`dynamics.*`).
@@ -730,6 +734,151 @@ pub static PARAMETERS: &[ParamSpec] = &[
         StartupOnly,
         "Inclination of the second crack, deg (default: 60.0)"
     ),
+    enum_param!(
+        "spall.gear",
+        faults.spall.gear,
+        GearSide,
+        "driver, driven",
+        StartupOnly,
+        "Gear carrying the spall: driver or driven (default: driven)"
+    ),
+    count_param!(
+        "spall.tooth",
+        faults.spall.tooth,
+        StartupOnly,
+        "Index of the spalled tooth on that gear (default: 0)"
+    ),
+    double_param!(
+        "spall.depth_m",
+        faults.spall.depth_m,
+        StartupOnly,
+        "Spall depth below the loaded flank, m; 0 is healthy, below the tip half thickness (default: 0.0)"
+    ),
+    double_param!(
+        "spall.length_m",
+        faults.spall.length_m,
+        StartupOnly,
+        "Spall extent along the profile (involute arc length), m (default: 0.001)"
+    ),
+    double_param!(
+        "spall.width_m",
+        faults.spall.width_m,
+        StartupOnly,
+        "Spall extent across the face width, m (default: 0.005)"
+    ),
+    double_param!(
+        "spall.center_offset_m",
+        faults.spall.center_offset_m,
+        StartupOnly,
+        "Radial offset of the spall centre from the pitch circle, m, + toward the tip (default: 0.0)"
+    ),
+    double_param!(
+        "spall.face_offset_m",
+        faults.spall.face_offset_m,
+        StartupOnly,
+        "Offset of the spall centre from mid-face across the face, m (default: 0.0)"
+    ),
+    enum_param!(
+        "pitting.gear",
+        faults.pitting.gear,
+        GearSide,
+        "driver, driven",
+        StartupOnly,
+        "Gear carrying the pits: driver or driven (default: driven)"
+    ),
+    count_param!(
+        "pitting.tooth",
+        faults.pitting.tooth,
+        StartupOnly,
+        "Index of the pitted tooth on that gear (default: 0)"
+    ),
+    count_param!(
+        "pitting.count",
+        faults.pitting.count,
+        StartupOnly,
+        "Number of pits, 0..10000; 0 is healthy (default: 0)"
+    ),
+    double_param!(
+        "pitting.min_radius_m",
+        faults.pitting.min_radius_m,
+        StartupOnly,
+        "Smallest pit radius on the flank, m (default: 0.0002)"
+    ),
+    double_param!(
+        "pitting.max_radius_m",
+        faults.pitting.max_radius_m,
+        StartupOnly,
+        "Largest pit radius on the flank, m (default: 0.0005)"
+    ),
+    double_param!(
+        "pitting.depth_m",
+        faults.pitting.depth_m,
+        StartupOnly,
+        "Depth of every pit, m (default: 0.0001)"
+    ),
+    double_param!(
+        "pitting.region_from_offset_m",
+        faults.pitting.region_from_offset_m,
+        StartupOnly,
+        "Lower edge of the band of pit centres, radial offset from the pitch circle, m (default: -0.001)"
+    ),
+    double_param!(
+        "pitting.region_to_offset_m",
+        faults.pitting.region_to_offset_m,
+        StartupOnly,
+        "Upper edge of the band of pit centres, radial offset from the pitch circle, m (default: 0.001)"
+    ),
+    count_param!(
+        "pitting.seed",
+        faults.pitting.seed,
+        StartupOnly,
+        "Seed of the pit field (default: 1)"
+    ),
+    enum_param!(
+        "chip.gear",
+        faults.chip.gear,
+        GearSide,
+        "driver, driven",
+        StartupOnly,
+        "Gear carrying the chip: driver or driven (default: driven)"
+    ),
+    count_param!(
+        "chip.tooth",
+        faults.chip.tooth,
+        StartupOnly,
+        "Index of the chipped tooth on that gear (default: 0)"
+    ),
+    double_param!(
+        "chip.length_m",
+        faults.chip.length_m,
+        StartupOnly,
+        "Chip extent radially down from the tip circle, m; 0 is healthy, above the base circle (default: 0.0)"
+    ),
+    double_param!(
+        "chip.width_m",
+        faults.chip.width_m,
+        StartupOnly,
+        "Face width removed at the tip, m, up to the face width (tip broken off) (default: 0.01)"
+    ),
+    enum_param!(
+        "missing_tooth.gear",
+        faults.missing_tooth.gear,
+        GearSide,
+        "driver, driven",
+        StartupOnly,
+        "Gear missing a tooth: driver or driven (default: driven)"
+    ),
+    ParamSpec {
+        name: "missing_tooth.tooth",
+        kind: ParamKind::Integer,
+        description: "Index of the missing tooth, -1 for none (default: -1)",
+        mutability: Mutability::StartupOnly,
+        get: |c| ParamValue::Integer(c.faults.missing_tooth.tooth),
+        set: |c, v| {
+            c.faults.missing_tooth.tooth = v.as_i64().ok_or_else(type_error)?;
+            Ok(())
+        },
+    },
     count_param!(
         "gear.driver_teeth",
         gears.driver_teeth,
@@ -1337,6 +1486,18 @@ impl GearboxConfig {
                 "the second crack is on the same tooth as the first".into(),
             ));
         }
+        let mut cracked = Vec::new();
+        if crack.depth_m > 0.0 {
+            cracked.push((crack.gear, crack.tooth));
+        }
+        if crack.second_depth_m > 0.0
+            && let Ok(tooth) = u32::try_from(crack.second_tooth)
+        {
+            cracked.push((crack.second_gear, tooth));
+        }
+        self.faults
+            .validate(&geometry, &cracked)
+            .map_err(|(name, reason)| invalid(&name, reason))?;
         Ok(())
     }
 
@@ -1386,12 +1547,13 @@ impl GearboxConfig {
         schedule: InputSchedule,
     ) -> Result<DynamicsSimulator, PhysicsError> {
         let shape = self.crack.to_shape();
-        let model = LumpedModel::new(
+        let mut model = LumpedModel::new(
             &self.gears,
             &self.material,
             &shape.cracks_at(schedule.crack_depth_m.value_at(0.0)),
             &self.dynamics,
         )?;
+        model.set_faults(&self.faults.to_faults())?;
         DynamicsSimulator::new(model, self.simulation.clone(), schedule, shape)
     }
 

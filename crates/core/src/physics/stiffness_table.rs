@@ -1,4 +1,5 @@
-//! The mesh stiffness over one revolution of the cracked gear, sampled in driver angle.
+//! The mesh stiffness over one revolution of the cracked gear (or the period of all faulty
+//! teeth), sampled in driver angle.
 
 use super::involute::tooth_of_pair;
 use super::mesh_stiffness::{MeshStiffness, PairStiffness};
@@ -17,6 +18,8 @@ pub struct StiffnessRow {
     pub pairs_in_contact: usize,
     /// The reference tooth's pair, when it is in contact.
     pub cracked_pair: Option<PairStiffness>,
+    /// The pair of each fault's tooth (in [`MeshStiffness::faults`] order), when in contact.
+    pub fault_pairs: Vec<Option<PairStiffness>>,
 }
 
 /// A revolution table and its summary.
@@ -44,6 +47,7 @@ pub fn revolution_table(
     let count = ((period_deg / step_deg) * (1.0 - 1e-12)).ceil().max(1.0) as usize;
     let (reference_gear, reference_tooth) = engine.reference_tooth();
     let reference_teeth = geometry.gear(reference_gear).teeth;
+    let faults: Vec<(GearSide, u32)> = engine.faults().map(|f| (f.gear, f.tooth)).collect();
     let rows = (0..count)
         .map(|i| {
             let angle_deg = i as f64 * step_deg;
@@ -53,12 +57,24 @@ pub fn revolution_table(
             let cracked_pair = (0..contact.count)
                 .find(|&p| tooth_of_pair(contact.pair_index[p], reference_teeth) == reference_tooth)
                 .map(|p| engine.pair_breakdown(contact.pair_index[p], contact.position_m[p]));
+            let fault_pairs = faults
+                .iter()
+                .map(|&(gear, tooth)| {
+                    let teeth = geometry.gear(gear).teeth;
+                    (0..contact.count)
+                        .find(|&p| tooth_of_pair(contact.pair_index[p], teeth) == tooth)
+                        .map(|p| {
+                            engine.pair_breakdown(contact.pair_index[p], contact.position_m[p])
+                        })
+                })
+                .collect();
             StiffnessRow {
                 driver_angle_deg: angle_deg,
                 k_mesh_n_per_m: contact.stiffness_n_per_m,
                 k_mesh_healthy_n_per_m: healthy_contact.stiffness_n_per_m,
                 pairs_in_contact: contact.count,
                 cracked_pair,
+                fault_pairs,
             }
         })
         .collect();

@@ -13,7 +13,7 @@ use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
 use super::PhysicsError;
-use super::involute::GearGeometry;
+use super::involute::{GearGeometry, PairGeometry};
 use super::params::GearSide;
 
 /// A rectangular spall on the loaded flank (Chaari, Baccar, Abbes, Haddar 2008).
@@ -454,6 +454,26 @@ impl FlankDamage {
         let centroid = (w * h * h - l * d * d) / (2.0 * area);
         let inertia = (w * h * h * h - l * d * d * d) / 3.0 - area * centroid * centroid;
         (area / w, inertia / w)
+    }
+}
+
+/// Checks that `fault` fits on its tooth of `geometry` (the checks of
+/// [`super::MeshStiffness::set_faults`] for one fault, without building its tables).
+pub fn check_fault(fault: &ToothFault, geometry: &PairGeometry) -> Result<(), PhysicsError> {
+    let gear = geometry.gear(fault.gear);
+    if fault.tooth >= gear.teeth {
+        return Err(PhysicsError::InvalidFault(format!(
+            "{} tooth {} does not exist on the {} gear ({} teeth: 0..{})",
+            fault.kind.as_str(),
+            fault.tooth,
+            fault.gear.as_str(),
+            gear.teeth,
+            gear.teeth - 1
+        )));
+    }
+    match fault.kind {
+        FaultKind::Missing => Ok(()),
+        _ => FlankDamage::new(fault, gear, geometry.face_width_m).map(|_| ()),
     }
 }
 
