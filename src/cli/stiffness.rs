@@ -309,7 +309,7 @@ pub fn write_csv(report: &StiffnessReport, out: &mut dyn Write) -> std::io::Resu
             }
             let count_column = i == 2
                 || i == 4
-                || (i >= COLUMNS.len() && (i - COLUMNS.len()) % FAULT_COLUMNS.len() == 0);
+                || (i >= COLUMNS.len() && (i - COLUMNS.len()).is_multiple_of(FAULT_COLUMNS.len()));
             match value {
                 Some(v) if count_column => line.push_str(&format!("{}", *v as u32)),
                 Some(v) if i == 0 => line.push_str(&format_angle(*v)),
@@ -338,7 +338,8 @@ pub fn write_json(report: &StiffnessReport, out: &mut dyn Write) -> std::io::Res
                 .enumerate()
                 .map(|(i, (name, value))| {
                     let flag = i == 4
-                        || (i >= COLUMNS.len() && (i - COLUMNS.len()) % FAULT_COLUMNS.len() == 0);
+                        || (i >= COLUMNS.len()
+                            && (i - COLUMNS.len()).is_multiple_of(FAULT_COLUMNS.len()));
                     let v = match value {
                         Some(v) if i == 2 => serde_json::Value::from(v as u32),
                         Some(v) if flag => serde_json::Value::Bool(v > 0.0),
