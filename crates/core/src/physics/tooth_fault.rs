@@ -546,8 +546,8 @@ mod tests {
     #[test]
     fn shallow_strip_loses_its_parallel_axis_term() {
         // A 0.2 mm deep strip over a quarter of the face of a 4 mm thick section: the
-        // parallel-axis term dominates the strip's own moment by (H - d)^2 3 / d^2 ~ 1000x, so
-        // the exact loss of I is ~ 3 l d / (W H) ~ 15 %, Chaari's printed form ~ 0.01 %.
+        // parallel-axis term dominates the strip's own moment by 3 (H - d)^2 / d^2 ~ 1000x, so
+        // the exact loss of I is ~ 3 l d / (W H) ~ 3.4 %, Chaari's printed form ~ 0.003 %.
         let damage = FlankDamage {
             shape: Shape::Chip {
                 start_radius_m: 1.0,
@@ -569,9 +569,9 @@ mod tests {
         let exact_loss = 1.0 - i / healthy;
         let printed_loss = (l * d.powi(3) / 12.0) / w / healthy;
         assert!(
-            (0.10..0.20).contains(&exact_loss),
+            (0.030..0.038).contains(&exact_loss),
             "exact loss {exact_loss}"
         );
-        assert!(printed_loss < 1e-3, "printed loss {printed_loss}");
+        assert!(printed_loss < 1e-4, "printed loss {printed_loss}");
     }
 }
