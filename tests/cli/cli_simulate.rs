@@ -396,3 +396,40 @@ fn no_preset_clips_at_the_defaults_nor_at_twice_the_torque_and_more_speed() {
         }
     }
 }
+
+/// Faults beside the crack reach the dynamics through `--set` (docs/design/faults.md): with
+/// the driven gear's tooth 0 missing, a revolution of the driven gear (25 ms at 2000 rpm) has
+/// samples with no mesh stiffness and no mesh force; healthy, none.
+#[test]
+fn a_missing_tooth_set_on_the_command_line_reaches_the_dynamics() {
+    let zero_stiffness_rows = |extra: &[&str]| {
+        let out = gearbox_sim()
+            .args(["simulate", "--duration-s", "0.03", "--settling-s", "0.01"])
+            .args(extra)
+            .output()
+            .expect("runs");
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        let text = String::from_utf8(out.stdout).expect("utf-8");
+        let mut lines = text.lines();
+        let header: Vec<&str> = lines.next().expect("header").split(',').collect();
+        let k = header
+            .iter()
+            .position(|h| *h == "k_mesh_n_per_m")
+            .expect("k column");
+        let f = header
+            .iter()
+            .position(|h| *h == "mesh_force_n")
+            .expect("force column");
+        lines
+            .map(|l| l.split(',').collect::<Vec<_>>())
+            .filter(|r| r[k].parse::<f64>().unwrap() == 0.0)
+            .inspect(|r| assert_eq!(r[f].parse::<f64>().unwrap(), 0.0))
+            .count()
+    };
+    assert_eq!(zero_stiffness_rows(&[]), 0);
+    assert!(zero_stiffness_rows(&["--set", "missing_tooth.tooth=0"]) > 0);
+}
