@@ -3,6 +3,7 @@
 
 mod dynamics_accuracy;
 mod dynamics_common;
+mod dynamics_faults;
 mod dynamics_housing;
 mod dynamics_inputs;
 mod dynamics_invariants;
@@ -18,5 +19,6 @@ mod signal_streaming;
 mod signal_support;
 mod signal_tsa;
 mod sim_engine;
+mod stiffness_faults;
 mod stiffness_invariants;
 mod stiffness_published;
