@@ -13,10 +13,13 @@ step "system packages (Debian, pinned)"
 # Chromium runs Foxglove Studio for tests/peers/test_foxglove_studio.py; it is not pinned:
 # Debian's security updates replace its version every few weeks, and the old one leaves the
 # archive.
+# Fast DDS (the library of rmw_fastrtps), fastddsgen (Java, pulled in as its dependency),
+# cmake and g++ build the C++ peer of tests/peers/test_fastdds.py (tests/peers/fastdds/).
 debian_packages=(
     iproute2 util-linux python3-venv chromium
     python3-rosidl=3.3.1-1 rosidl-tools=3.3.1-1 python3-empy=3.3.4-2
     python3-catkin-pkg=0.5.2-5 python3-ament-xmllint=0.13.2-4
+    libfastrtps-dev=2.9.1+ds-1+deb12u2 fastddsgen=2.3.0+dfsg-1 cmake=3.25.1-1 g++=4:12.2.0-3
 )
 missing=()
 for spec in "${debian_packages[@]}"; do
@@ -92,6 +95,8 @@ step "peer tests (private network namespace)"
 cargo build --locked --bins --examples
 # The node's peer tests run it at real time: they need the optimised build.
 cargo build --locked --release --bin gearbox_sim
+# The Fast DDS peer (skipped when its sources did not change); test_fastdds.py builds it too.
+tests/peers/fastdds/build.sh
 tests/peers/netns.sh target/peer-venv/bin/python -m pytest tests/peers -q -p no:cacheprovider
 
 step "network rule: no DDS multicast group on eth0"
