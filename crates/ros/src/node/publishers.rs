@@ -47,6 +47,25 @@ pub fn ros_qos(profile: &recording::QosProfile) -> ros2_client::QosProfile {
         .history(history)
 }
 
+/// The profile a publisher gets for `delivery`: paced runs never wait for a full reliable send
+/// window (`WhenFull::Fail`), so a reliable subscriber that stops acknowledging cannot hold up
+/// the publishing loop; the message is dropped and counted instead. (ros2-client's default
+/// waits 100 ms per publication, and RustDDS retains every unacknowledged sample of a
+/// reliable writer, whatever its keep-last depth, up to a window of 8192: a subscriber that
+/// stops reading then stalls every publication on its topic, docs/node.md "Soak".) Unpaced
+/// runs await the back-pressure (`async_publish`), their pace being the subscribers'.
+pub fn never_waits_when_paced(
+    qos: ros2_client::QosProfile,
+    delivery: Delivery,
+) -> ros2_client::QosProfile {
+    match (qos.reliability, delivery) {
+        (Reliability::Reliable { .. }, Delivery::Paced) => qos.reliability(Reliability::Reliable {
+            when_full: WhenFull::Fail,
+        }),
+        _ => qos,
+    }
+}
+
 /// A publisher could not take a message.
 #[derive(Debug, thiserror::Error)]
 #[error("publishing on {topic} failed")]
@@ -102,34 +121,53 @@ impl RosPublishers {
         let (sensor_topics, others): (Vec<TopicId>, Vec<TopicId>) =
             present.into_iter().partition(|t| t.side().is_some());
         for id in others.into_iter().chain(sensor_topics) {
-            let qos = ros_qos(&id.offered_qos(delivery));
-            let name = id.name();
-            let type_name = message_type_name(id.type_name());
-            match id {
-                TopicId::DriverImu | TopicId::DrivenImu => {
-                    let side = id.side().expect("a sensor topic").index();
-                    publishers.imu[side] = Some(node.publisher(name, type_name, &qos)?);
-                }
-                TopicId::DriverVibration | TopicId::DrivenVibration => {
-                    let side = id.side().expect("a sensor topic").index();
-                    publishers.vibration[side] = Some(node.publisher(name, type_name, &qos)?);
-                }
-                TopicId::Features => {
-                    publishers.features = Some(node.publisher(name, type_name, &qos)?);
-                }
-                TopicId::GroundTruth => {
-                    publishers.ground_truth = Some(node.publisher(name, type_name, &qos)?);
-                }
-                TopicId::Diagnostics => {
-                    publishers.diagnostics = Some(node.publisher(name, type_name, &qos)?);
-                }
-                TopicId::Clock => publishers.clock = Some(node.publisher(name, type_name, &qos)?),
-                TopicId::Spectrum => {
-                    publishers.spectrum = Some(node.publisher(name, type_name, &qos)?);
-                }
-            }
+            publishers.open(node, id)?;
         }
         Ok(publishers)
+    }
+
+    /// Creates (or replaces) the publisher of `id`.
+    fn open(&mut self, node: &mut RosNode, id: TopicId) -> Result<(), RosNodeError> {
+        let qos = never_waits_when_paced(ros_qos(&id.offered_qos(self.delivery)), self.delivery);
+        let name = id.name();
+        let type_name = message_type_name(id.type_name());
+        match id {
+            TopicId::DriverImu | TopicId::DrivenImu => {
+                let side = id.side().expect("a sensor topic").index();
+                self.imu[side] = Some(node.publisher(name, type_name, &qos)?);
+            }
+            TopicId::DriverVibration | TopicId::DrivenVibration => {
+                let side = id.side().expect("a sensor topic").index();
+                self.vibration[side] = Some(node.publisher(name, type_name, &qos)?);
+            }
+            TopicId::Features => self.features = Some(node.publisher(name, type_name, &qos)?),
+            TopicId::GroundTruth => {
+                self.ground_truth = Some(node.publisher(name, type_name, &qos)?);
+            }
+            TopicId::Diagnostics => {
+                self.diagnostics = Some(node.publisher(name, type_name, &qos)?);
+            }
+            TopicId::Clock => self.clock = Some(node.publisher(name, type_name, &qos)?),
+            TopicId::Spectrum => self.spectrum = Some(node.publisher(name, type_name, &qos)?),
+        }
+        Ok(())
+    }
+
+    /// Whether a failed publication on `id` means a full reliable send window: a paced run's
+    /// reliable publisher (which fails at once instead of waiting, [`never_waits_when_paced`]).
+    pub fn fails_when_window_full(&self, id: TopicId) -> bool {
+        self.delivery == Delivery::Paced
+            && id.offered_qos(self.delivery).reliability != recording::Reliability::BestEffort
+    }
+
+    /// Replaces the publisher of `id` by a new DDS writer on the same topic. RustDDS keeps
+    /// every sample a matched reliable reader has not acknowledged (up to 8192), whatever the
+    /// keep-last depth, and refuses new ones when that window is full: one subscriber that
+    /// stopped reading would silence the topic for every other subscriber. A new writer
+    /// starts with an empty window (the stalled reader matches it too, and fills it again
+    /// only after another 8192 samples); the old one, with the samples it held, is dropped.
+    pub fn renew(&mut self, node: &mut RosNode, id: TopicId) -> Result<(), RosNodeError> {
+        self.open(node, id)
     }
 
     /// Publishes one message, by value. Unpaced runs await reliable back-pressure; paced ones
@@ -212,6 +250,36 @@ mod tests {
         let yaml = recording::qos::qos_profiles_yaml(&[offered], true);
         assert!(yaml.starts_with("- history: keep_all\n"), "{yaml}");
         assert!(yaml.contains("reliability: reliable\n"), "{yaml}");
+    }
+
+    /// A paced run's reliable publishers fail at once on a full send window instead of
+    /// waiting (a stalled subscriber must not stall the loop); best effort and unpaced
+    /// publishers keep their profile.
+    #[test]
+    fn paced_reliable_publishers_never_wait() {
+        let paced = |id: TopicId| {
+            never_waits_when_paced(ros_qos(&id.offered_qos(Delivery::Paced)), Delivery::Paced)
+        };
+        for id in [
+            TopicId::GroundTruth,
+            TopicId::Diagnostics,
+            TopicId::Features,
+        ] {
+            assert_eq!(
+                paced(id).reliability,
+                Reliability::Reliable {
+                    when_full: WhenFull::Fail
+                },
+                "{id:?}"
+            );
+            assert_eq!(paced(id).history, qos::RELIABLE_DEFAULT.history);
+        }
+        assert_eq!(paced(TopicId::DriverImu), qos::SENSOR_DATA);
+        let unpaced = ros_qos(&TopicId::GroundTruth.offered_qos(Delivery::Unpaced));
+        assert_eq!(
+            never_waits_when_paced(unpaced.clone(), Delivery::Unpaced),
+            unpaced
+        );
     }
 
     #[test]

@@ -423,6 +423,7 @@ pub fn run(args: &RosArgs, options: &RunOptions) -> Result<RunSummary, NodeRunEr
             last: String::new(),
             limit: LogRateLimit::new(10, 1.0),
         },
+        renewal_log: LogRateLimit::new(1, 60.0),
         lateness: LatenessStats::default(),
         published: 0,
         window: (start, 0),
@@ -496,6 +497,8 @@ struct Publishing<'a> {
     recorder: Option<&'a mut TopicBag>,
     live: Option<&'a mut crate::live::FoxgloveSink>,
     book: RejectionBook,
+    /// At most one log line a minute about renewed publishers.
+    renewal_log: LogRateLimit,
     lateness: LatenessStats,
     published: u64,
     /// Start of the current window of the achieved factor: (wall instant, due time).
@@ -610,6 +613,27 @@ impl Publishing<'_> {
         s.last_rejection = self.book.last.clone();
     }
 
+    /// A paced reliable publication failed: its send window is full of samples a subscriber
+    /// does not acknowledge. A new writer keeps the topic going for the other subscribers
+    /// ([`RosPublishers::renew`]); the message that failed is counted as dropped.
+    fn renew_publisher(&mut self, id: crate::topics::TopicId) {
+        let now_s = self.start.elapsed().as_secs_f64();
+        let outcome = self.publishers.renew(self.node, id);
+        if self.renewal_log.admit(now_s).is_some() {
+            match outcome {
+                Ok(()) => self.logger.warn(&format!(
+                    "{}: a reliable subscriber stopped acknowledging (send window full); \
+                     message dropped, publisher renewed",
+                    id.name()
+                )),
+                Err(e) => self.logger.error(&format!(
+                    "{}: renewing the publisher failed: {e}",
+                    id.name()
+                )),
+            }
+        }
+    }
+
     /// Records and publishes every pending message that is due.
     async fn publish_due(
         &mut self,
@@ -645,7 +669,11 @@ impl Publishing<'_> {
             }
             let due_ns = message.due_ns;
             self.last_due_ns = self.last_due_ns.max(due_ns);
+            let id = message.id();
             let ok = self.publishers.publish(message).await.is_ok();
+            if !ok && self.publishers.fails_when_window_full(id) {
+                self.renew_publisher(id);
+            }
             let mut s = self.status.lock().unwrap_or_else(|e| e.into_inner());
             if ok {
                 self.published += 1;
