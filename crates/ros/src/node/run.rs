@@ -427,6 +427,7 @@ pub fn run(args: &RosArgs, options: &RunOptions) -> Result<RunSummary, NodeRunEr
             last: String::new(),
             limit: LogRateLimit::new(10, 1.0),
         },
+        renewal_log: LogRateLimit::new(1, 60.0),
         lateness: LatenessStats::default(),
         published: 0,
         unsubscribed: 0,
@@ -503,6 +504,8 @@ struct Publishing<'a> {
     recorder: Option<&'a mut TopicBag>,
     live: Option<&'a mut crate::live::FoxgloveSink>,
     book: RejectionBook,
+    /// At most one log line a minute about renewed publishers.
+    renewal_log: LogRateLimit,
     lateness: LatenessStats,
     published: u64,
     unsubscribed: u64,
@@ -620,6 +623,27 @@ impl Publishing<'_> {
         s.last_rejection = self.book.last.clone();
     }
 
+    /// A paced reliable publication failed: its send window is full of samples a subscriber
+    /// does not acknowledge. A new writer keeps the topic going for the other subscribers
+    /// ([`RosPublishers::renew`]); the message that failed is counted as dropped.
+    fn renew_publisher(&mut self, id: crate::topics::TopicId) {
+        let now_s = self.start.elapsed().as_secs_f64();
+        let outcome = self.publishers.renew(self.node, id);
+        if self.renewal_log.admit(now_s).is_some() {
+            match outcome {
+                Ok(()) => self.logger.warn(&format!(
+                    "{}: a reliable subscriber stopped acknowledging (send window full); \
+                     message dropped, publisher renewed",
+                    id.name()
+                )),
+                Err(e) => self.logger.error(&format!(
+                    "{}: renewing the publisher failed: {e}",
+                    id.name()
+                )),
+            }
+        }
+    }
+
     /// Records and publishes every pending message that is due.
     async fn publish_due(
         &mut self,
@@ -666,7 +690,11 @@ impl Publishing<'_> {
             }
             let due_ns = message.due_ns;
             self.last_due_ns = self.last_due_ns.max(due_ns);
+            let id = message.id();
             let publication = self.publishers.publish(message, self.node).await;
+            if publication.is_err() && self.publishers.fails_when_window_full(id) {
+                self.renew_publisher(id);
+            }
             let mut s = self.status.lock().unwrap_or_else(|e| e.into_inner());
             match publication {
                 Ok(Publication::Sent) => self.published += 1,
