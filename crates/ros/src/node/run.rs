@@ -70,7 +70,7 @@ impl NodeRunError {
             self,
             NodeRunError::Params(_)
                 | NodeRunError::Topics(_)
-                | NodeRunError::Ros(RosNodeError::Args(_))
+                | NodeRunError::Ros(RosNodeError::Args(_) | RosNodeError::Security(_))
         ) || matches!(
             self,
             NodeRunError::Sim(SimError::Physics(_) | SimError::Sensor { .. })

@@ -46,6 +46,9 @@ pub enum RosArgsError {
     /// A namespace that fails rmw's namespace rules.
     #[error("namespace `{namespace}` is invalid: {reason}")]
     BadNamespace { namespace: String, reason: String },
+    /// An enclave name that fails rcl's enclave name rules (those of a namespace).
+    #[error("enclave name `{name}` is invalid: {reason}")]
+    BadEnclave { name: String, reason: String },
     /// A topic name that fails rcl's topic name rules.
     #[error("topic name `{name}` is invalid: {reason}")]
     BadTopicName { name: String, reason: String },
@@ -146,7 +149,8 @@ pub struct RosArgs {
     pub rosout_logs: Option<bool>,
     /// `--enable-stdout-logs` / `--disable-stdout-logs` (last wins).
     pub stdout_logs: Option<bool>,
-    /// `-e` / `--enclave` value; accepted, security enclaves are not supported.
+    /// `-e` / `--enclave` value: the SROS2 enclave (an absolute path, e.g. `/gearbox/sim`)
+    /// whose keys the node uses when `ROS_SECURITY_ENABLE=true` (see `ros::security`).
     pub enclave: Option<String>,
     /// Notes about accepted but unsupported arguments, for the caller to log.
     pub warnings: Vec<String>,
@@ -217,9 +221,7 @@ impl RosArgs {
                 }
                 "-e" | "--enclave" => {
                     let enclave = value_of(&arg)?;
-                    ros.warnings.push(format!(
-                        "--enclave {enclave}: security enclaves are not supported, ignored"
-                    ));
+                    validate_enclave_name(&enclave)?;
                     ros.enclave = Some(enclave);
                 }
                 "--log-config-file" | "--log-file-name" => {
@@ -584,6 +586,14 @@ pub fn validate_namespace(namespace: &str) -> Result<(), RosArgsError> {
     })
 }
 
+/// Enclave names (`rcl_validate_enclave_name`: the rules of an absolute namespace).
+pub fn validate_enclave_name(name: &str) -> Result<(), RosArgsError> {
+    ros_names::validate_namespace(name).map_err(|e| RosArgsError::BadEnclave {
+        name: name.to_string(),
+        reason: e.reason.to_string(),
+    })
+}
+
 /// Topic names before expansion (`rcl_validate_topic_name`; the rule is
 /// [`ros_names::validate_topic_name`]).
 pub fn validate_topic_name(name: &str) -> Result<(), RosArgsError> {
@@ -733,7 +743,24 @@ mod tests {
             vec![PathBuf::from("/tmp/a.yaml"), PathBuf::from("b.yaml")]
         );
         assert_eq!(parsed.ros.enclave.as_deref(), Some("/enc"));
-        assert_eq!(parsed.ros.warnings.len(), 1);
+        assert!(parsed.ros.warnings.is_empty(), "{:?}", parsed.ros.warnings);
+    }
+
+    #[test]
+    fn enclave_names_follow_rcl_validate_enclave_name() {
+        // rcl_validate_enclave_name: an absolute namespace ("/" is the root enclave).
+        for good in ["/", "/gearbox", "/gearbox/sim_1"] {
+            let parsed = parse(&["--ros-args", "--enclave", good]);
+            assert_eq!(parsed.ros.enclave.as_deref(), Some(good));
+        }
+        for bad in ["relative", "/trailing/", "/two//slashes", "/bad-char", ""] {
+            let err = RosArgs::parse(["--ros-args", "--enclave", bad]).unwrap_err();
+            assert!(
+                matches!(err, RosArgsError::BadEnclave { ref name, .. } if name == bad),
+                "{bad}: {err:?}"
+            );
+            assert!(err.to_string().contains("enclave"), "{err}");
+        }
     }
 
     #[test]

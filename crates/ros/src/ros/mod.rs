@@ -3,11 +3,13 @@
 //!
 //! Conventions: topic names are resolved as rcl does (relative under the namespace, `~` private,
 //! remaps after expansion); every endpoint gets an explicit QoS from [`qos`]; the DDS domain
-//! comes from `ROS_DOMAIN_ID` (0..=232); message types are any `ros2_client::Message`.
+//! comes from `ROS_DOMAIN_ID` (0..=232); message types are any `ros2_client::Message`; DDS
+//! Security (SROS2) comes from `ROS_SECURITY_*` and `--enclave` as rcl reads them ([`security`]).
 
 pub mod args;
 pub mod node;
 pub mod qos;
+pub mod security;
 pub mod shutdown;
 
 pub use args::{LogLevel, ParsedArgs, RosArgs, RosArgsError};
@@ -15,4 +17,5 @@ pub use node::{
     NodeConfig, ParameterChange, ParameterSpec, ParameterValidator, RosLogger, RosNode,
     RosNodeError,
 };
+pub use security::{SecurityEnv, SecurityError, SecurityMode, SecurityPlan, SecurityStrategy};
 pub use shutdown::{ShutdownError, ShutdownSignal};

@@ -18,6 +18,7 @@ use thiserror::Error;
 
 use super::args::{LogLevel, RosArgs, RosArgsError, validate_namespace, validate_node_name};
 use super::qos;
+use super::security::{SecurityEnv, SecurityError, SecurityMode, SecurityPlan, plan_security};
 
 /// Name of the parameter every ROS node declares for simulated time.
 pub const USE_SIM_TIME: &str = "use_sim_time";
@@ -35,6 +36,9 @@ pub enum RosNodeError {
     /// `ROS_DOMAIN_ID` is set but not a domain id.
     #[error("ROS_DOMAIN_ID `{value}` is invalid: {reason}")]
     BadDomainId { value: String, reason: String },
+    /// The security asked for (`ROS_SECURITY_*`, `--enclave`) cannot be had.
+    #[error(transparent)]
+    Security(#[from] SecurityError),
     /// ros2-client or RustDDS refused to create something.
     #[error("cannot create {what}: {reason}")]
     Create { what: String, reason: String },
@@ -90,6 +94,8 @@ pub struct NodeConfig {
     pub domain_id: Option<u16>,
     /// Parameter values from params files, applied before `-p` values (default: empty).
     pub parameter_overrides: Vec<(String, ParameterValue)>,
+    /// The `ROS_SECURITY_*` variables; `None` reads them from the process (default: None).
+    pub security_env: Option<SecurityEnv>,
 }
 
 impl Default for NodeConfig {
@@ -99,6 +105,7 @@ impl Default for NodeConfig {
             namespace: "/".to_string(),
             domain_id: None,
             parameter_overrides: Vec::new(),
+            security_env: None,
         }
     }
 }
@@ -302,6 +309,7 @@ pub struct RosNode {
     node_name: String,
     namespace: String,
     domain_id: u16,
+    security: SecurityPlan,
     logger: RosLogger,
     changes: Receiver<ParameterChange>,
     specs: Vec<ParameterSpec>,
@@ -313,6 +321,42 @@ fn create_error(what: impl Into<String>, reason: impl std::fmt::Debug) -> RosNod
     RosNodeError::Create {
         what: what.into(),
         reason: format!("{reason:?}"),
+    }
+}
+
+/// The ros2-client context (the DDS participant) in `domain_id`, with DDS Security from the
+/// enclave when the plan says so.
+fn new_context(domain_id: u16, security: &SecurityPlan) -> Result<Context, RosNodeError> {
+    let options = ContextOptions::new().domain_id(domain_id);
+    match &security.mode {
+        SecurityMode::Off | SecurityMode::Unsecured { .. } => Context::with_options(options)
+            .map_err(|e| create_error(format!("DDS participant in domain {domain_id}"), e)),
+        SecurityMode::Secured { enclave, dir, .. } => {
+            #[cfg(feature = "security")]
+            {
+                // SROS2 keys are unencrypted PKCS#8 (sros2 writes them so): no password.
+                let options = options.enable_security(dir, String::new());
+                Context::with_options(options).map_err(|e| {
+                    SecurityError::Participant {
+                        enclave: enclave.clone(),
+                        dir: dir.clone(),
+                        reason: format!("{e:?}"),
+                    }
+                    .into()
+                })
+            }
+            #[cfg(not(feature = "security"))]
+            {
+                // plan_security never plans Secured without the feature.
+                let _ = options;
+                Err(SecurityError::Participant {
+                    enclave: enclave.clone(),
+                    dir: dir.clone(),
+                    reason: "built without the `security` feature".to_string(),
+                }
+                .into())
+            }
+        }
     }
 }
 
@@ -384,8 +428,16 @@ impl RosNode {
             options = options.declare_parameter(&p.name, p.value.clone());
         }
 
-        let context = Context::with_options(ContextOptions::new().domain_id(domain_id))
-            .map_err(|e| create_error(format!("DDS participant in domain {domain_id}"), e))?;
+        let security_env = config
+            .security_env
+            .clone()
+            .unwrap_or_else(SecurityEnv::from_process);
+        let security = plan_security(
+            &security_env,
+            args.enclave.as_deref(),
+            cfg!(feature = "security"),
+        )?;
+        let context = new_context(domain_id, &security)?;
         let ros_name = NodeName::new(&namespace, &node_name)
             .map_err(|e| create_error(format!("node name {namespace} {node_name}"), e))?;
         let node = context
@@ -400,8 +452,11 @@ impl RosNode {
             name: logger_name,
             console: args.stdout_logs.unwrap_or(true),
         };
-        for warning in &args.warnings {
+        for warning in args.warnings.iter().chain(&security.warnings) {
             logger.warn(warning);
+        }
+        if let SecurityMode::Secured { .. } = security.mode {
+            logger.info(&security.summary());
         }
         Ok(Self {
             node,
@@ -409,6 +464,7 @@ impl RosNode {
             node_name,
             namespace,
             domain_id,
+            security,
             logger,
             changes,
             specs,
@@ -439,6 +495,11 @@ impl RosNode {
     /// The DDS domain in use.
     pub fn domain_id(&self) -> u16 {
         self.domain_id
+    }
+
+    /// The DDS security the participant runs with, and why.
+    pub fn security(&self) -> &SecurityPlan {
+        &self.security
     }
 
     /// The node's logger.

@@ -1,0 +1,337 @@
+"""SROS2: the node under DDS Security (ROS_SECURITY_*, --enclave) against peers with and
+without credentials, in the private loopback-only namespace of netns.sh (see conftest.py).
+
+Keystores come from scripts/keystore.sh (openssl only). Peers:
+- examples/secure_peer.rs: a second RustDDS participant (ros2-client directly) with an enclave
+  of the same keystore, of another keystore (another CA), or with no security at all;
+- Cyclone DDS from PyPI (no security plugins): an independent participant without credentials.
+
+Oracles: rcl's security.c and rmw_dds_common's security.cpp (which variables, which directory,
+which six files; Enforce refuses, Permissive runs unsecured), the DDS Security governance and
+permissions semantics (deny rule before the allow rule; encrypted data), and the node's own
+contract in docs/security.md. The packet check reads every frame on lo with an AF_PACKET socket
+and looks for plaintext that an Imu message carries (frame_id "imu_link", and the
+orientation_covariance row [-1.0, 0, ...] that REP-145 prescribes); an unsecured run is the
+control that the same capture does find them.
+"""
+
+import json
+import os
+import shutil
+import socket
+import subprocess
+import struct
+import threading
+import time
+from pathlib import Path
+
+import pytest
+from cyclonedds.domain import DomainParticipant
+from cyclonedds.internal import InvalidSample
+from cyclonedds.pub import DataWriter
+from cyclonedds.sub import DataReader
+from cyclonedds.topic import Topic
+
+from conftest import REPO_ROOT, rust_env, wait_until
+from node_types import BEST_EFFORT, RELIABLE, Float64, Imu
+
+NAMESPACE = "/gb"
+NODE_ENCLAVE = "/gb/gearbox_sim"
+KEYSTORE_SH = REPO_ROOT / "scripts" / "keystore.sh"
+PEER_SECONDS = 9.0
+
+# REP-145: orientation is not measured, so orientation_covariance = [-1, 0, 0, ...]; in CDR
+# little endian that is -1.0 followed by eight 0.0 doubles.
+IMU_COVARIANCE_ROW = struct.pack("<9d", -1.0, *([0.0] * 8))
+IMU_FRAME_ID = b"imu_link\x00"
+
+
+@pytest.fixture(scope="session")
+def node_binary():
+    path = Path(os.environ.get("GEARBOX_NODE_BIN", REPO_ROOT / "target" / "release" / "gearbox_sim"))
+    if not path.exists():
+        pytest.fail(f"{path} missing: run `cargo build --release --bin gearbox_sim` first")
+    return path
+
+
+@pytest.fixture(scope="session")
+def peer_binary():
+    path = REPO_ROOT / "target" / "debug" / "examples" / "secure_peer"
+    if not path.exists():
+        pytest.fail(f"{path} missing: run `cargo build --example secure_peer` first")
+    return path
+
+
+def make_keystore(path, *enclaves, extra=()):
+    subprocess.run(
+        ["bash", str(KEYSTORE_SH), "--namespace", NAMESPACE, "--domains", "0-232", *extra,
+         str(path), *enclaves],
+        check=True,
+        capture_output=True,
+        text=True,
+    )
+
+
+@pytest.fixture(scope="session")
+def keystores(tmp_path_factory):
+    """The plant's keystore (node, a monitor, a reader that may not publish crack_depth) and
+    an intruder's keystore with its own CA and an enclave of the same name as the monitor."""
+    root = tmp_path_factory.mktemp("sros2")
+    plant = root / "plant"
+    make_keystore(plant, NODE_ENCLAVE, "/monitor")
+    make_keystore(plant, "/reader", extra=("--deny-publish", "crack_depth"))
+    other = root / "other"
+    make_keystore(other, "/monitor")
+    return {"plant": plant, "other": other}
+
+
+def secured_env(domain_id, keystore, strategy="Enforce"):
+    return rust_env(
+        domain_id,
+        ROS_SECURITY_ENABLE="true",
+        ROS_SECURITY_STRATEGY=strategy,
+        ROS_SECURITY_KEYSTORE=keystore,
+    )
+
+
+def start_node(spawn, binary, env, duration_s=None):
+    argv = [binary]
+    if duration_s is not None:
+        argv += ["--duration-s", duration_s]
+    argv += ["--ros-args", "-r", f"__ns:={NAMESPACE}", "--enclave", NODE_ENCLAVE]
+    return spawn(argv, env)
+
+
+def start_peer(spawn, binary, domain_id, enclave_dir=None, publish=None, seconds=PEER_SECONDS):
+    argv = [binary, "--namespace", NAMESPACE, "--duration-s", seconds]
+    if enclave_dir is not None:
+        argv += ["--enclave-dir", enclave_dir]
+    if publish is not None:
+        argv += ["--publish-crack-depth", publish]
+    # The peer has no ROS_SECURITY_* of its own: its enclave comes from the flag.
+    return spawn(argv, rust_env(domain_id))
+
+
+def peer_result(proc, timeout_s=PEER_SECONDS + 20):
+    out, err = proc.communicate(timeout=timeout_s)
+    assert proc.returncode == 0, err
+    lines = [line for line in out.splitlines() if line.startswith("{")]
+    assert lines, f"no result line: {out!r} {err!r}"
+    return json.loads(lines[-1])
+
+
+def wait_running(proc, seconds=1.5):
+    """The node is up: still running after `seconds` (a refused start exits at once)."""
+    time.sleep(seconds)
+    if proc.poll() is not None:
+        out, err = proc.communicate()
+        pytest.fail(f"node exited with {proc.returncode}: {err}")
+
+
+class LoopbackCapture:
+    """Every frame on lo, read with a raw AF_PACKET socket (needs CAP_NET_RAW, i.e. root)."""
+
+    def __init__(self):
+        self.sock = socket.socket(socket.AF_PACKET, socket.SOCK_RAW, socket.ntohs(0x0003))
+        self.sock.bind(("lo", 0))
+        self.sock.settimeout(0.2)
+        self.frames = []
+        self.stopping = threading.Event()
+        self.thread = threading.Thread(target=self._run, daemon=True)
+        self.thread.start()
+
+    def _run(self):
+        while not self.stopping.is_set():
+            try:
+                self.frames.append(self.sock.recv(65535))
+            except socket.timeout:
+                continue
+
+    def stop(self):
+        self.stopping.set()
+        self.thread.join()
+        self.sock.close()
+        return self.frames
+
+
+def rtps_frames(frames):
+    return [f for f in frames if b"RTPS" in f]
+
+
+def plaintext_hits(frames):
+    return {
+        "imu_frame_id": sum(IMU_FRAME_ID in f for f in frames),
+        "imu_covariance_row": sum(IMU_COVARIANCE_ROW in f for f in frames),
+    }
+
+
+# ---- who may, can -------------------------------------------------------------------------
+
+
+def test_secured_peer_receives_the_topics_may_set_the_crack_depth_and_the_wire_is_ciphertext(
+    spawn, node_binary, peer_binary, keystores, domain_id
+):
+    plant = keystores["plant"]
+    node = start_node(spawn, node_binary, secured_env(domain_id, plant))
+    wait_running(node)
+    capture = LoopbackCapture()
+    try:
+        got = peer_result(
+            start_peer(spawn, peer_binary, domain_id, plant / "enclaves" / "monitor", publish=0.0008)
+        )
+    finally:
+        frames = capture.stop()
+
+    assert got["participant"] == "ok" and got["publisher"] == "ok", got
+    # IMU at 5 kHz best effort: thousands in the window even after the secure handshake.
+    assert got["imu"] > 500, got
+    assert got["imu_frame_ids"] == ["imu_link"], got
+    assert got["ground_truth"] > 50, got
+    assert got["published"] > 10, got
+    # The node obeyed the secured peer: its ground truth carries the new depth.
+    assert 0.0008 in got["crack_depths_m"], got
+
+    # The same traffic on the wire: RTPS packets (the header stays clear), payload encrypted.
+    rtps = rtps_frames(frames)
+    assert len(rtps) > 1000, len(rtps)
+    assert plaintext_hits(rtps) == {"imu_frame_id": 0, "imu_covariance_row": 0}
+    # Nor do the node's names travel in clear (ros_discovery_info and discovery are encrypted).
+    assert not any(b"gearbox_sim" in f for f in rtps)
+    node.kill()
+
+
+def test_unsecured_capture_control_finds_the_plaintext(spawn, node_binary, peer_binary, domain_id):
+    """The control of the packet check: without security the same capture finds the Imu's
+    frame_id and covariance row, so their absence above means encryption."""
+    node = start_node(spawn, node_binary, rust_env(domain_id))
+    wait_running(node)
+    capture = LoopbackCapture()
+    try:
+        got = peer_result(start_peer(spawn, peer_binary, domain_id, seconds=4.0))
+    finally:
+        frames = capture.stop()
+    assert got["imu"] > 500, got
+    hits = plaintext_hits(rtps_frames(frames))
+    assert hits["imu_frame_id"] > 100 and hits["imu_covariance_row"] > 100, hits
+    node.kill()
+
+
+def test_participants_without_credentials_receive_nothing_and_cannot_change_the_ground_truth(
+    spawn, node_binary, peer_binary, keystores, domain_id
+):
+    plant = keystores["plant"]
+    node = start_node(spawn, node_binary, secured_env(domain_id, plant))
+    wait_running(node)
+    # Watching with credentials, not publishing.
+    monitor = start_peer(spawn, peer_binary, domain_id, plant / "enclaves" / "monitor")
+    # A RustDDS participant with no security at all, and one with a valid-looking enclave of
+    # the same name whose certificate another CA signed.
+    bare = start_peer(spawn, peer_binary, domain_id, publish=0.0031)
+    intruder = start_peer(
+        spawn, peer_binary, domain_id, keystores["other"] / "enclaves" / "monitor", publish=0.0031
+    )
+    # And an independent implementation without security plugins: Cyclone DDS.
+    dp = DomainParticipant(domain_id)
+    imu = DataReader(dp, Topic(dp, f"rt{NAMESPACE}/imu/data_raw", Imu), qos=BEST_EFFORT)
+    crack = DataWriter(dp, Topic(dp, f"rt{NAMESPACE}/crack_depth", Float64), qos=RELIABLE)
+    cyclone_imu = 0
+    deadline = time.monotonic() + PEER_SECONDS
+    while time.monotonic() < deadline:
+        crack.write(Float64(data=0.0031))
+        cyclone_imu += len([s for s in imu.take(N=5000) if not isinstance(s, InvalidSample)])
+        time.sleep(0.1)
+
+    watched = peer_result(monitor)
+    got_bare = peer_result(bare)
+    got_intruder = peer_result(intruder)
+    assert watched["imu"] > 500 and watched["ground_truth"] > 50, watched
+    assert watched["crack_depths_m"] == [0.0], watched
+    for name, got in [("no security", got_bare), ("other CA", got_intruder)]:
+        assert got["participant"] == "ok", (name, got)
+        assert got["publisher"] == "ok" and got["published"] > 10, (name, got)
+        assert got["imu"] == 0 and got["ground_truth"] == 0, (name, got)
+    assert cyclone_imu == 0
+    node.kill()
+
+
+def test_permissions_that_deny_publishing_crack_depth_are_enforced(
+    spawn, node_binary, peer_binary, keystores, domain_id
+):
+    plant = keystores["plant"]
+    node = start_node(spawn, node_binary, secured_env(domain_id, plant))
+    wait_running(node)
+    got = peer_result(
+        start_peer(spawn, peer_binary, domain_id, plant / "enclaves" / "reader", publish=0.0031)
+    )
+    # It is authenticated and may read ...
+    assert got["participant"] == "ok", got
+    assert got["imu"] > 500 and got["ground_truth"] > 50, got
+    # ... but its own access control refuses the crack_depth writer, and the depth stays.
+    assert got["publisher"].startswith("refused"), got
+    assert "security" in got["publisher"].lower(), got
+    assert got["crack_depths_m"] == [0.0], got
+    node.kill()
+
+
+# ---- Enforce and Permissive --------------------------------------------------------------
+
+
+def test_enforce_with_a_missing_keystore_or_file_refuses_to_start(
+    spawn, node_binary, keystores, domain_id, tmp_path
+):
+    missing = tmp_path / "no_keystore"
+    node = start_node(spawn, node_binary, secured_env(domain_id, missing), duration_s=1)
+    _, err = node.communicate(timeout=20)
+    assert node.returncode == 2, err
+    assert "SECURITY ERROR" in err and f"{missing}/enclaves/gb/gearbox_sim" in err, err
+    assert "does not exist" in err, err
+
+    # A keystore whose node enclave lacks its governance: the message names the file.
+    broken = tmp_path / "broken"
+    shutil.copytree(keystores["plant"], broken, symlinks=True)
+    (broken / "enclaves" / "gb" / "gearbox_sim" / "governance.p7s").unlink()
+    node = start_node(spawn, node_binary, secured_env(domain_id, broken), duration_s=1)
+    _, err = node.communicate(timeout=20)
+    assert node.returncode == 2, err
+    assert f"{broken}/enclaves/gb/gearbox_sim/governance.p7s" in err, err
+
+    # Unset keystore: named too.
+    env = secured_env(domain_id, "")
+    node = start_node(spawn, node_binary, env, duration_s=1)
+    _, err = node.communicate(timeout=20)
+    assert node.returncode == 2 and "ROS_SECURITY_KEYSTORE is not set" in err, err
+
+
+def test_a_certificate_the_node_cannot_verify_is_refused_at_start(
+    spawn, node_binary, keystores, domain_id, tmp_path
+):
+    # The node's cert.pem from the other keystore: the files are all there, but the identity
+    # CA did not sign it. DDS Security refuses the participant under either strategy.
+    mixed = tmp_path / "mixed"
+    shutil.copytree(keystores["plant"], mixed, symlinks=True)
+    enclave = mixed / "enclaves" / "gb" / "gearbox_sim"
+    for name in ("cert.pem", "key.pem"):
+        shutil.copy(keystores["other"] / "enclaves" / "monitor" / name, enclave / name)
+    for strategy in ("Enforce", "Permissive"):
+        node = start_node(spawn, node_binary, secured_env(domain_id, mixed, strategy), duration_s=1)
+        _, err = node.communicate(timeout=20)
+        assert node.returncode == 2, (strategy, err)
+        assert "SECURITY ERROR" in err and str(enclave) in err, (strategy, err)
+
+
+def test_permissive_with_a_missing_keystore_runs_unsecured_and_says_so(
+    spawn, node_binary, domain_id, tmp_path
+):
+    missing = tmp_path / "no_keystore"
+    node = start_node(spawn, node_binary, secured_env(domain_id, missing, "Permissive"))
+    dp = DomainParticipant(domain_id)
+    imu = DataReader(dp, Topic(dp, f"rt{NAMESPACE}/imu/data_raw", Imu), qos=BEST_EFFORT)
+    samples = wait_until(
+        lambda: [s for s in imu.take(N=100) if not isinstance(s, InvalidSample)], 15.0
+    )
+    # Unsecured indeed: a participant without credentials reads it.
+    assert samples and samples[0].header.frame_id == "imu_link"
+    node.send_signal(2)
+    _, err = node.communicate(timeout=20)
+    assert "running WITHOUT DDS security" in err, err
+    assert f"{missing}/enclaves/gb/gearbox_sim" in err, err
