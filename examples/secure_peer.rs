@@ -52,6 +52,9 @@ struct Flags {
     /// TYPE (`pkg/msg/Type`), read reliable or best_effort: `TOPIC,TYPE,reliable`. Repeatable.
     #[arg(long = "count")]
     counts: Vec<String>,
+    /// Subscribe to the `--count` topics only (not to imu/data_raw and ground_truth).
+    #[arg(long)]
+    only_counts: bool,
 }
 
 /// Any message: reads nothing of the payload, so every sample of any type counts.
@@ -115,9 +118,14 @@ fn run(flags: &Flags) -> Result<Value, String> {
             &qos::SENSOR_DATA,
         )
         .map_err(|e| format!("imu topic: {e:?}"))?;
-    let imu = node
-        .create_subscription::<Imu>(&imu_topic, Some(qos::SENSOR_DATA))
-        .map_err(|e| format!("imu subscription: {e:?}"))?;
+    let imu = if flags.only_counts {
+        None
+    } else {
+        Some(
+            node.create_subscription::<Imu>(&imu_topic, Some(qos::SENSOR_DATA))
+                .map_err(|e| format!("imu subscription: {e:?}"))?,
+        )
+    };
     let truth_topic = node
         .create_topic(
             &topic_name(&flags.namespace, "ground_truth")?,
@@ -130,9 +138,14 @@ fn run(flags: &Flags) -> Result<Value, String> {
     } else {
         qos::RELIABLE_DEFAULT
     };
-    let truth = node
-        .create_subscription::<GearboxState>(&truth_topic, Some(truth_qos))
-        .map_err(|e| format!("ground_truth subscription: {e:?}"))?;
+    let truth = if flags.only_counts {
+        None
+    } else {
+        Some(
+            node.create_subscription::<GearboxState>(&truth_topic, Some(truth_qos))
+                .map_err(|e| format!("ground_truth subscription: {e:?}"))?,
+        )
+    };
 
     let mut publisher_status = Value::Null;
     let crack = match flags.publish_crack_depth {
@@ -193,7 +206,7 @@ fn run(flags: &Flags) -> Result<Value, String> {
     let start = Instant::now();
     let mut next_publish = start;
     while start.elapsed().as_secs_f64() < flags.duration_s {
-        loop {
+        while let Some(imu) = &imu {
             match imu.take() {
                 Ok(Some((m, _))) => {
                     seen.imu += 1;
@@ -203,7 +216,7 @@ fn run(flags: &Flags) -> Result<Value, String> {
                 Err(e) => seen.error("imu/data_raw", e),
             }
         }
-        loop {
+        while let Some(truth) = &truth {
             match truth.take() {
                 Ok(Some((m, _))) => {
                     seen.ground_truth += 1;

@@ -13,8 +13,11 @@ step "system packages (Debian, pinned)"
 # Chromium runs Foxglove Studio for tests/peers/test_foxglove_studio.py; it is not pinned:
 # Debian's security updates replace its version every few weeks, and the old one leaves the
 # archive.
+# OpenSSL (libssl-dev, pkg-config to build the default `security` feature through openssl-sys;
+# the openssl tool for scripts/keystore.sh) is not pinned either, for the same reason: it is a
+# security-updated package whose old versions leave the archive.
 debian_packages=(
-    iproute2 util-linux python3-venv chromium
+    iproute2 util-linux python3-venv chromium libssl-dev pkg-config openssl
     python3-rosidl=3.3.1-1 rosidl-tools=3.3.1-1 python3-empy=3.3.4-2
     python3-catkin-pkg=0.5.2-5 python3-ament-xmllint=0.13.2-4
 )
