@@ -15,8 +15,11 @@ step "system packages (Debian, pinned)"
 # archive.
 # Fast DDS (the library of rmw_fastrtps), fastddsgen (Java, pulled in as its dependency),
 # cmake and g++ build the C++ peer of tests/peers/test_fastdds.py (tests/peers/fastdds/).
+# OpenSSL (libssl-dev, pkg-config to build the default `security` feature through openssl-sys;
+# the openssl tool for scripts/keystore.sh) is not pinned either, for the same reason: it is a
+# security-updated package whose old versions leave the archive.
 debian_packages=(
-    iproute2 util-linux python3-venv chromium
+    iproute2 util-linux python3-venv chromium libssl-dev pkg-config openssl
     python3-rosidl=3.3.1-1 rosidl-tools=3.3.1-1 python3-empy=3.3.4-2
     python3-catkin-pkg=0.5.2-5 python3-ament-xmllint=0.13.2-4
     libfastrtps-dev=2.9.1+ds-1+deb12u2 fastddsgen=2.3.0+dfsg-1 cmake=3.25.1-1 g++=4:12.2.0-3
