@@ -9,6 +9,7 @@ pub mod error;
 pub mod features;
 pub mod node;
 pub mod reproduce;
+pub mod scenario;
 pub mod simulate;
 pub mod stiffness;
 
@@ -59,6 +60,8 @@ pub enum Command {
     Dataset(dataset::DatasetArgs),
     /// Work on rosbags (repair a bag whose writer was killed).
     Bag(bag::BagArgs),
+    /// The test bench for diagnostic nodes: run a scenario, record, score (docs/scenarios.md).
+    Scenario(scenario::ScenarioArgs),
 }
 
 /// Runs the parsed command line (`ros`: the ROS arguments split off before clap parsed it),
@@ -76,6 +79,7 @@ pub fn run(cli: &Cli, ros: &RosArgs, out: &mut dyn Write) -> Result<(), CliError
         Some(Command::Bench(args)) => bench::run(args, out)?,
         Some(Command::Dataset(args)) => dataset::run(args, out)?,
         Some(Command::Bag(args)) => bag::run(args, out)?,
+        Some(Command::Scenario(args)) => scenario::run(args, ros, out)?,
     }
     out.flush()?;
     Ok(())

@@ -105,6 +105,7 @@ pub fn run_options(args: &NodeArgs) -> Result<RunOptions, NodeParamError> {
         bag_compression,
         bag_split,
         no_dds: args.no_dds,
+        bench: None,
     })
 }
 

@@ -10,6 +10,13 @@
 //! [`LOAD_TORQUE_NM`], [`DRIVER_SPEED_RPM`] and the severed-tooth depth of the configured gear.
 //!
 //! Times are seconds from the first output sample (t = 0 is the end of the settling time).
+//!
+//! The test bench's scenario files ([`bench`]: a timeline, the watched outputs, the pass
+//! criteria) build the same [`InputSchedule`]; [`score`] scores a watched output against the
+//! ground truth.
+
+pub mod bench;
+pub mod score;
 
 use crate::config::{ConfigError, GearboxConfig, ValueSource};
 pub use crate::physics::{CRACK_DEPTH_M, DRIVER_SPEED_RPM, InputRange, LOAD_TORQUE_NM};

@@ -8,4 +8,5 @@ pub mod msgs;
 pub mod node;
 pub mod recording;
 pub mod ros;
+pub mod scenario;
 pub mod topics;

@@ -210,6 +210,8 @@ pub fn run_without_dds(args: &RosArgs, options: &RunOptions) -> Result<RunSummar
         status,
         compute_s: compute.as_secs_f64(),
         max_chunk_compute_s: max_chunk.as_secs_f64(),
+        epoch_ns,
+        node_name: node_name.clone(),
     };
     eprintln!("[INFO] [{node_name}]: stopping: {summary}");
     Ok(summary)

@@ -72,6 +72,7 @@ pub fn registry() -> &'static BTreeMap<String, String> {
             builtin_interfaces::Duration,
             std_msgs::Header,
             std_msgs::Float64,
+            std_msgs::Bool,
             geometry_msgs::Vector3,
             geometry_msgs::Quaternion,
             sensor_msgs::Imu,

@@ -1,4 +1,5 @@
-//! `std_msgs`: the standard header and the deprecated scalar wrapper `Float64`.
+//! `std_msgs`: the standard header and the deprecated scalar wrappers `Float64` and `Bool`
+//! (what simple diagnostic nodes publish: the test bench watches them).
 
 use serde::{Deserialize, Serialize};
 
@@ -33,4 +34,18 @@ ros_type!(
     Float64,
     "std_msgs/msg/Float64",
     include_str!("jazzy/std_msgs/msg/Float64.msg")
+);
+
+// std_msgs/Bool
+/// One boolean value.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
+pub struct Bool {
+    /// The value.
+    pub data: bool,
+}
+
+ros_type!(
+    Bool,
+    "std_msgs/msg/Bool",
+    include_str!("jazzy/std_msgs/msg/Bool.msg")
 );

@@ -22,12 +22,13 @@ use super::params::{NODE_NAME, NodeParamError, NodeSetup, RuntimeChange, check_r
 use super::publishers::{RosPublishers, message_type_name};
 use crate::msgs::RosType;
 use crate::msgs::std_msgs::Float64;
-use crate::recording::{BagError, TopicBag, TopicBagLayout};
+use crate::recording::{BagError, RawTopicId, TopicBag, TopicBagLayout};
 use crate::ros::ParameterChange;
 use crate::ros::node::USE_SIM_TIME;
 use crate::ros::{
     NodeConfig, RosArgs, RosLogger, RosNode, RosNodeError, ShutdownError, ShutdownSignal, qos,
 };
+use crate::scenario::watch::{WatchedMessage, WatchedSubscription, bag_topic, write_to_bag};
 use crate::topics::{
     Delivery, SimulatorStatus, TopicBuilder, TopicError, TopicMessage, sample_time_ns,
 };
@@ -61,6 +62,12 @@ pub enum NodeRunError {
     /// The simulation thread could not start or failed.
     #[error("simulation thread: {0}")]
     Thread(String),
+    /// The test bench's scenario does not fit the configuration (names the key).
+    #[error(transparent)]
+    Scenario(#[from] gearbox_sim_core::scenario::bench::ScenarioFileError),
+    /// A watched topic of the test bench cannot be recorded.
+    #[error(transparent)]
+    Watch(#[from] crate::scenario::watch::WatchError),
 }
 
 impl NodeRunError {
@@ -71,6 +78,8 @@ impl NodeRunError {
             NodeRunError::Params(_)
                 | NodeRunError::Topics(_)
                 | NodeRunError::Ros(RosNodeError::Args(_))
+                | NodeRunError::Scenario(_)
+                | NodeRunError::Watch(_)
         ) || matches!(
             self,
             NodeRunError::Sim(SimError::Physics(_) | SimError::Sensor { .. })
@@ -94,6 +103,10 @@ pub struct RunOptions {
     /// `--no-dds`: no ROS node, no DDS socket; the topics go to the Foxglove server and the
     /// bag only ([`crate::live::run_without_dds`]) (default: false).
     pub no_dds: bool,
+    /// A test-bench run: the scenario's timeline replaces the parameters' schedule, and the
+    /// watched outputs are subscribed to and recorded into the bag ([`crate::scenario`])
+    /// (default: None).
+    pub bench: Option<crate::scenario::BenchRun>,
 }
 
 /// What a run did, printed when the node stops.
@@ -113,6 +126,10 @@ pub struct RunSummary {
     pub compute_s: f64,
     /// Longest time one chunk took to simulate, s.
     pub max_chunk_compute_s: f64,
+    /// Header stamp of simulated t = 0, ns (0 with sim time).
+    pub epoch_ns: i64,
+    /// The node's name (after remapping).
+    pub node_name: String,
 }
 
 impl std::fmt::Display for RunSummary {
@@ -275,6 +292,28 @@ fn subscribe_inputs(
     ])
 }
 
+/// Step 3b: the watched outputs of a bench run, each with its topic in the bag.
+fn subscribe_watched(
+    node: &mut RosNode,
+    options: &RunOptions,
+    mut recorder: Option<&mut TopicBag>,
+) -> Result<Vec<(WatchedSubscription, Option<RawTopicId>)>, NodeRunError> {
+    let Some(bench) = &options.bench else {
+        return Ok(Vec::new());
+    };
+    bench
+        .watch
+        .iter()
+        .map(|watch| {
+            let topic = match recorder.as_deref_mut() {
+                Some(bag) => Some(bag_topic(bag.writer_mut(), watch)?),
+                None => None,
+            };
+            Ok((WatchedSubscription::create(node, watch)?, topic))
+        })
+        .collect()
+}
+
 /// Runs the node until SIGINT/SIGTERM (or `options.duration_s` of simulated time).
 pub fn run(args: &RosArgs, options: &RunOptions) -> Result<RunSummary, NodeRunError> {
     if options.no_dds {
@@ -292,11 +331,18 @@ pub fn run(args: &RosArgs, options: &RunOptions) -> Result<RunSummary, NodeRunEr
     let realtime_factor = setup.node.realtime_factor;
     let pacer = Pacer::new(realtime_factor).expect("validated realtime_factor");
     let sim_time = realtime_factor != 1.0 || setup.gearbox.node.use_sim_time;
-    let engine = Gearbox::with_outputs(
-        &setup.gearbox,
-        setup.node.schedule(&setup.gearbox)?,
-        ModelOutputs::GroundTruth,
-    )?;
+    let schedule = match &options.bench {
+        Some(bench) => bench.timeline.schedule(
+            &setup.gearbox,
+            &gearbox_sim_core::config::ValueSource::Configuration,
+        )?,
+        None => setup.node.schedule(&setup.gearbox)?,
+    };
+    let engine = Gearbox::with_outputs(&setup.gearbox, schedule, ModelOutputs::GroundTruth)?;
+    let noise = options
+        .bench
+        .as_ref()
+        .and_then(|bench| NoiseSchedule::new(&bench.timeline, &setup.gearbox, &engine));
     let mut settings = setup.node.topics.clone();
     settings.node_name = node.name().to_string();
     settings.publish_clock = sim_time;
@@ -318,6 +364,7 @@ pub fn run(args: &RosArgs, options: &RunOptions) -> Result<RunSummary, NodeRunEr
     };
     let mut recorder = open_recorder(&setup, options, &node, &logger, &layout)?;
     let [crack_input, torque_input] = subscribe_inputs(&mut node)?;
+    let watched = subscribe_watched(&mut node, options, recorder.as_mut())?;
     let changes = node.parameter_changes();
     let spinner = node.spinner()?;
 
@@ -395,6 +442,7 @@ pub fn run(args: &RosArgs, options: &RunOptions) -> Result<RunSummary, NodeRunEr
         refusals: refusals_tx,
         chunks: chunks_tx,
         stop: Arc::clone(&stop_flag),
+        noise,
     };
     let sim_thread = std::thread::Builder::new()
         .name("gearbox-sim".into())
@@ -402,6 +450,7 @@ pub fn run(args: &RosArgs, options: &RunOptions) -> Result<RunSummary, NodeRunEr
         .map_err(|e| NodeRunError::Thread(e.to_string()))?;
 
     // Step 5: the publishing loop until shutdown or the end of the simulation.
+    let node_name = node.name().to_string();
     let mut publishing = Publishing {
         node: &mut node,
         logger: &logger,
@@ -427,8 +476,11 @@ pub fn run(args: &RosArgs, options: &RunOptions) -> Result<RunSummary, NodeRunEr
         published: 0,
         window: (start, 0),
         last_due_ns: 0,
+        bench_node: node_name.clone(),
+        epoch_ns,
     };
-    let result = smol::block_on(executor.run(publishing.run(&shutdown, crack_input, torque_input)));
+    let result =
+        smol::block_on(executor.run(publishing.run(&shutdown, crack_input, torque_input, watched)));
     let (lateness, published, last_due_ns) = {
         let p = publishing;
         (p.lateness, p.published, p.last_due_ns)
@@ -450,6 +502,8 @@ pub fn run(args: &RosArgs, options: &RunOptions) -> Result<RunSummary, NodeRunEr
         status: final_status,
         compute_s: outcome.compute.as_secs_f64(),
         max_chunk_compute_s: outcome.max_chunk.as_secs_f64(),
+        epoch_ns,
+        node_name,
     };
     if let Some(server) = live {
         let fx = server.close();
@@ -501,6 +555,9 @@ struct Publishing<'a> {
     /// Start of the current window of the achieved factor: (wall instant, due time).
     window: (Instant, i64),
     last_due_ns: i64,
+    /// The node's name: the bench's own statuses on a watched `/diagnostics`.
+    bench_node: String,
+    epoch_ns: i64,
 }
 
 impl Publishing<'_> {
@@ -509,8 +566,16 @@ impl Publishing<'_> {
         shutdown: &ShutdownSignal,
         crack_input: ros2_client::Subscription<Float64>,
         torque_input: ros2_client::Subscription<Float64>,
+        watched: Vec<(WatchedSubscription, Option<RawTopicId>)>,
     ) -> Result<(), NodeRunError> {
         let mut pending: VecDeque<TopicMessage> = VecDeque::new();
+        // Empty without a bench run: it ends at once and select! skips it from then on.
+        let mut watched_stream = futures::stream::select_all(
+            watched
+                .iter()
+                .enumerate()
+                .map(|(i, (subscription, _))| subscription.stream(i)),
+        );
         let mut crack_stream = Box::pin(crack_input.async_stream());
         let mut torque_stream = Box::pin(torque_input.async_stream());
         let mut stop = Box::pin(shutdown.wait().fuse());
@@ -552,8 +617,34 @@ impl Publishing<'_> {
                         Err(why) => self.book.reject(self.logger, start.elapsed().as_secs_f64(), &why),
                     }
                 },
+                item = watched_stream.next() => if let Some((index, message)) = item {
+                    self.record_watched(watched[index].1, &message)?;
+                },
             }
         }
+        Ok(())
+    }
+
+    /// Records a message of a watched topic at the simulated time it arrived (the bench's
+    /// own `/diagnostics` coming back is in the bag already).
+    fn record_watched(
+        &mut self,
+        topic: Option<RawTopicId>,
+        message: &WatchedMessage,
+    ) -> Result<(), NodeRunError> {
+        let (Some(topic), Some(bag)) = (topic, self.recorder.as_mut()) else {
+            return Ok(());
+        };
+        if message.is_bench_echo(&self.bench_node) {
+            return Ok(());
+        }
+        let now_ns = if self.pacer.is_unpaced() {
+            self.last_due_ns
+        } else {
+            self.pacer.simulated_now_ns(self.start.elapsed())
+        };
+        let time_ns = (self.epoch_ns + now_ns).max(0) as u64;
+        write_to_bag(bag.writer_mut(), topic, message, time_ns)?;
         Ok(())
     }
 
@@ -695,6 +786,57 @@ struct Simulation {
     refusals: smol::channel::Sender<String>,
     chunks: smol::channel::Sender<Vec<TopicMessage>>,
     stop: Arc<AtomicBool>,
+    noise: Option<NoiseSchedule>,
+}
+
+/// A bench timeline's noise factor, applied to every fitted sensor at chunk boundaries.
+struct NoiseSchedule {
+    scale: gearbox_sim_core::physics::Profile,
+    /// Each fitted sensor and its configured noise density, m/s^2/sqrt(Hz).
+    base: Vec<(GearSide, f64)>,
+    applied: f64,
+}
+
+impl NoiseSchedule {
+    /// None when the timeline leaves the noise alone.
+    fn new(
+        timeline: &gearbox_sim_core::scenario::bench::Timeline,
+        config: &gearbox_sim_core::config::GearboxConfig,
+        engine: &Gearbox,
+    ) -> Option<Self> {
+        if timeline.noise_scale.is_empty() {
+            return None;
+        }
+        let base = [GearSide::Driver, GearSide::Driven]
+            .into_iter()
+            .filter(|&side| engine.sensor(side).is_some())
+            .map(|side| {
+                let density = config
+                    .sensors
+                    .side(side)
+                    .accelerometer_config()
+                    .noise_density_mps2_per_sqrt_hz;
+                (side, density)
+            })
+            .collect();
+        Some(Self {
+            scale: timeline.noise_scale_profile(),
+            base,
+            applied: 1.0,
+        })
+    }
+
+    /// Sets the noise for the chunk starting at `time_s`.
+    fn apply(&mut self, engine: &mut Gearbox, time_s: f64) -> Result<(), SimError> {
+        let scale = self.scale.value_at(time_s);
+        if scale != self.applied {
+            for &(side, density) in &self.base {
+                engine.set_noise_density(side, density * scale)?;
+            }
+            self.applied = scale;
+        }
+        Ok(())
+    }
 }
 
 struct SimulationOutcome {
@@ -732,6 +874,11 @@ impl Simulation {
                 if let Err(why) = self.apply(change) {
                     let _ = self.refusals.try_send(why);
                 }
+            }
+            if let Some(noise) = &mut self.noise
+                && let Err(e) = noise.apply(&mut self.engine, simulated_ns as f64 * 1e-9)
+            {
+                break Err(e.into());
             }
             let began = Instant::now();
             block.clear();

@@ -77,6 +77,16 @@ impl TopicBag {
         self.epoch_ns = epoch_ns;
     }
 
+    /// The stamp of simulated `t = 0`, ns.
+    pub fn epoch_ns(&self) -> i64 {
+        self.epoch_ns
+    }
+
+    /// The writer, for topics outside the catalogue (the test bench's watched outputs).
+    pub fn writer_mut(&mut self) -> &mut BagWriter {
+        &mut self.bag
+    }
+
     /// Writes one message at log time `epoch_ns + due_ns` (messages of topics not in the bag
     /// are skipped).
     pub fn write(&mut self, message: &TopicMessage) -> Result<(), BagError> {

@@ -304,6 +304,14 @@ impl BagWriter {
         })
     }
 
+    /// The id and type name of the topic called `name`, if it was added.
+    pub fn find_topic(&self, name: &str) -> Option<(RawTopicId, &str)> {
+        self.topics
+            .iter()
+            .position(|t| t.info.name == name)
+            .map(|i| (RawTopicId(i), self.topics[i].info.type_name.as_str()))
+    }
+
     /// Adds a topic described by hand (e.g. copied from another bag).
     pub fn add_raw_topic(&mut self, topic: RawTopic) -> Result<RawTopicId, BagError> {
         validate_topic_name(&topic.name)?;

@@ -12,7 +12,7 @@ use gearbox_sim_ros::msgs::gearbox_sim::{
 use gearbox_sim_ros::msgs::geometry_msgs::{Quaternion, Vector3};
 use gearbox_sim_ros::msgs::rosgraph_msgs::Clock;
 use gearbox_sim_ros::msgs::sensor_msgs::Imu;
-use gearbox_sim_ros::msgs::std_msgs::{Float64, Header};
+use gearbox_sim_ros::msgs::std_msgs::{Bool, Float64, Header};
 use gearbox_sim_ros::msgs::{RosType, definition, registry};
 
 fn hash_of<T: RosType>() -> String {
@@ -37,6 +37,10 @@ fn hashes_match_those_rosidl_generated_for_jazzy() {
         (
             hash_of::<Float64>(),
             "RIHS01_705ba9c3d1a09df43737eb67095534de36fd426c0587779bda2bc51fe790182a",
+        ),
+        (
+            hash_of::<Bool>(),
+            "RIHS01_feb91e995ff9ebd09c0cb3d2aed18b11077585839fb5db80193b62d74528f6c9",
         ),
         (
             hash_of::<Vector3>(),
