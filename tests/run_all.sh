@@ -92,6 +92,8 @@ step "peer tests (private network namespace)"
 cargo build --locked --bins --examples
 # The node's peer tests run it at real time: they need the optimised build.
 cargo build --locked --release --bin gearbox_sim
+# The reference diagnostic node under the scenario bench (light dev-dependencies: its crate's).
+cargo build --locked --release -p gearbox_sim_ros --example diagnostic_node
 tests/peers/netns.sh target/peer-venv/bin/python -m pytest tests/peers -q -p no:cacheprovider
 
 step "network rule: no DDS multicast group on eth0"

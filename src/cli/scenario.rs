@@ -225,7 +225,16 @@ pub fn run(
         ScenarioCommand::Check(a) => {
             for path in &a.files {
                 let scenario = load(path)?;
-                writeln!(out, "{}: ok ({})", path.display(), scenario.name)?;
+                validate_on_node(&scenario, path, ros)?;
+                writeln!(
+                    out,
+                    "{}: ok ({}, {} s, {} watched outputs, {} severities)",
+                    path.display(),
+                    scenario.name,
+                    scenario.duration_s,
+                    scenario.watch.len(),
+                    scenario.criteria.severities.len()
+                )?;
             }
             Ok(())
         }
@@ -301,6 +310,29 @@ fn bench_ros_args(
     args
 }
 
+/// The node's parameters of `scenario` (with the command line's ROS arguments) and its
+/// timeline on that configuration, checked without starting anything.
+fn validate_on_node(
+    scenario: &BenchScenario,
+    file: &Path,
+    ros: &RosArgs,
+) -> Result<RosArgs, ScenarioCommandError> {
+    let ros_args = bench_ros_args(scenario, file, ros, scenario.realtime_factor);
+    let setup =
+        gearbox_sim_ros::node::NodeSetup::from_ros_args(&ros_args).map_err(NodeRunError::from)?;
+    scenario
+        .timeline
+        .schedule(
+            &setup.gearbox,
+            &gearbox_sim_core::config::ValueSource::Configuration,
+        )
+        .map_err(|error| ScenarioCommandError::Invalid {
+            path: file.to_owned(),
+            error,
+        })?;
+    Ok(ros_args)
+}
+
 fn check_flag(
     flag: &'static str,
     value: f64,
@@ -347,7 +379,11 @@ fn start_node_under_test(
         source,
     };
     // Its stdout goes to our stderr: stdout is the report's.
-    let stdout = std::io::stderr().as_fd_owned().map_err(spawn_error)?;
+    let stdout = {
+        use std::os::fd::AsFd;
+        std::io::stderr().as_fd().try_clone_to_owned()
+    }
+    .map_err(spawn_error)?;
     let child = Command::new(program)
         .args(rest)
         .stdin(Stdio::null())
@@ -355,18 +391,6 @@ fn start_node_under_test(
         .spawn()
         .map_err(spawn_error)?;
     Ok(Some(NodeUnderTest(child)))
-}
-
-/// `std::io::Stderr` as an owned file descriptor.
-trait AsFdOwned {
-    fn as_fd_owned(&self) -> std::io::Result<std::os::fd::OwnedFd>;
-}
-
-impl AsFdOwned for std::io::Stderr {
-    fn as_fd_owned(&self) -> std::io::Result<std::os::fd::OwnedFd> {
-        use std::os::fd::AsFd;
-        self.as_fd().try_clone_to_owned()
-    }
 }
 
 fn run_scenario(
@@ -409,9 +433,8 @@ fn run_scenario(
         .bag
         .clone()
         .unwrap_or_else(|| PathBuf::from(format!("{}_bag", scenario.name)));
-    let ros_args = bench_ros_args(&scenario, &args.file, ros, scenario.realtime_factor);
     // Before the node under test starts: a bad parameter costs no process.
-    gearbox_sim_ros::node::NodeSetup::from_ros_args(&ros_args).map_err(NodeRunError::from)?;
+    let ros_args = validate_on_node(&scenario, &args.file, ros)?;
     let node_under_test = start_node_under_test(&args.command)?;
     if node_under_test.is_some() {
         std::thread::sleep(Duration::from_secs_f64(args.startup_s));

@@ -4,6 +4,7 @@
 mod cli_bag;
 mod cli_features;
 mod cli_reproduce;
+mod cli_scenario;
 mod cli_simulate;
 mod cli_stiffness;
 mod dataset_determinism;

@@ -31,6 +31,11 @@ class Float64(IdlStruct, typename="std_msgs::msg::dds_::Float64_"):
 
 
 @dataclass
+class Bool(IdlStruct, typename="std_msgs::msg::dds_::Bool_"):
+    data: bool
+
+
+@dataclass
 class Vector3(IdlStruct, typename="geometry_msgs::msg::dds_::Vector3_"):
     x: t.float64
     y: t.float64

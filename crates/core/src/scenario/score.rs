@@ -483,7 +483,7 @@ mod tests {
             assert_eq!(s.false_alarms, 0);
             // WARN is not the 1.5 mm severity's ERROR: missed there.
             assert!(score.severities[1].missed);
-            assert_eq!(score.pass, false);
+            assert!(!score.pass);
             assert_eq!(
                 score.failures.len(),
                 1 + usize::from(delay > 5.0),
