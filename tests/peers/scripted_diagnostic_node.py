@@ -14,6 +14,7 @@ Usage: python scripted_diagnostic_node.py --mode delayed --delay-s 3 --depth-m 0
 """
 
 import argparse
+import os
 import signal
 import sys
 import time
@@ -52,7 +53,8 @@ def main():
     signal.signal(signal.SIGTERM, lambda *_: stop.append(1))
     signal.signal(signal.SIGINT, lambda *_: stop.append(1))
 
-    dp = DomainParticipant()
+    # The DDS domain of ROS_DOMAIN_ID, as a ROS 2 node would join it.
+    dp = DomainParticipant(int(os.environ.get("ROS_DOMAIN_ID", "0")))
     truth = DataReader(dp, Topic(dp, "rt/ground_truth", GearboxState), qos=BEST_EFFORT)
     diagnostics = DataWriter(dp, Topic(dp, "rt/diagnostics", DiagnosticArray), qos=RELIABLE)
     alarm = DataWriter(dp, Topic(dp, "rt/alarm", Bool), qos=RELIABLE)
