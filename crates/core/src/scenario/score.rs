@@ -242,7 +242,11 @@ fn score_severity(
     let below = below_depth(truth, severity.depth_m, end_s);
     let alarms = merged(spans, |l| l.is_some_and(|l| reaches(l, severity.level)));
     let false_alarm_intervals = intersect(&alarms, &below);
-    let below_depth_s: f64 = below.iter().map(Interval::duration_s).sum();
+    // A fold from +0: an empty f64 sum is -0.
+    let below_depth_s = below
+        .iter()
+        .map(Interval::duration_s)
+        .fold(0.0, |a, b| a + b);
     SeverityScore {
         name: severity.name.clone(),
         depth_m: severity.depth_m,
@@ -253,7 +257,10 @@ fn score_severity(
         delay_s,
         missed: crossing_s.is_some() && delay_s.is_none(),
         false_alarms: false_alarm_intervals.len(),
-        false_alarm_time_s: false_alarm_intervals.iter().map(Interval::duration_s).sum(),
+        false_alarm_time_s: false_alarm_intervals
+            .iter()
+            .map(Interval::duration_s)
+            .fold(0.0, |a, b| a + b),
         false_alarms_per_hour: per_hour(false_alarm_intervals.len(), below_depth_s),
         false_alarm_intervals,
         below_depth_s,
