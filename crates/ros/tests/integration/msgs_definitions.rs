@@ -12,7 +12,7 @@ use gearbox_sim_ros::msgs::gearbox_sim::{GearFaultFeatures, GearboxState, Vibrat
 use gearbox_sim_ros::msgs::geometry_msgs::{Quaternion, Vector3};
 use gearbox_sim_ros::msgs::rosgraph_msgs::Clock;
 use gearbox_sim_ros::msgs::sensor_msgs::Imu;
-use gearbox_sim_ros::msgs::std_msgs::{Float64, Header};
+use gearbox_sim_ros::msgs::std_msgs::{Bool, Float64, Header};
 use gearbox_sim_ros::msgs::{RosType, check_layout, registry};
 use serde::{Deserialize, Serialize};
 
@@ -32,6 +32,7 @@ fn every_wire_type_matches_its_msg_file() {
     check_layout(&Duration::default()).unwrap();
     check_layout(&Header::default()).unwrap();
     check_layout(&Float64::default()).unwrap();
+    check_layout(&Bool::default()).unwrap();
     check_layout(&Vector3::default()).unwrap();
     check_layout(&Quaternion::default()).unwrap();
     check_layout(&Imu::default()).unwrap();
