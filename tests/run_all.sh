@@ -100,6 +100,8 @@ cargo build --locked --bins --examples
 cargo build --locked --release --bin gearbox_sim
 # The Fast DDS peer (skipped when its sources did not change); test_fastdds.py builds it too.
 tests/peers/fastdds/build.sh
+# The reference diagnostic node under the scenario bench (light dev-dependencies: its crate's).
+cargo build --locked --release -p gearbox_sim_ros --example diagnostic_node
 tests/peers/netns.sh target/peer-venv/bin/python -m pytest tests/peers -q -p no:cacheprovider
 
 step "network rule: no DDS multicast group on eth0"
