@@ -16,7 +16,7 @@ use super::compliance::{
 };
 use super::involute::{PairGeometry, tooth_of_pair};
 use super::params::{GearPairParams, GearSide, MaterialParams, RootModel, ToothCrack};
-use super::tooth_fault::{FaultKind, FlankDamage, ToothFault, union_length};
+use super::tooth_fault::{FaultKind, FlankDamage, ToothFault, gear_of, union_length};
 
 /// Stiffness of the parts of one loaded tooth (N/m); the beam parts are for the full face width.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -299,17 +299,7 @@ impl MeshStiffness {
     pub fn set_faults(&mut self, faults: &[ToothFault]) -> Result<(), PhysicsError> {
         let mut built = Vec::with_capacity(faults.len());
         for (index, fault) in faults.iter().enumerate() {
-            let gear = self.geometry.gear(fault.gear);
-            if fault.tooth >= gear.teeth {
-                return Err(PhysicsError::InvalidFault(format!(
-                    "{} tooth {} does not exist on the {} gear ({} teeth: 0..{})",
-                    fault.kind.as_str(),
-                    fault.tooth,
-                    fault.gear.as_str(),
-                    gear.teeth,
-                    gear.teeth - 1
-                )));
-            }
+            let gear = gear_of(fault, &self.geometry)?;
             if faults[..index]
                 .iter()
                 .any(|f| f.gear == fault.gear && f.tooth == fault.tooth && !f.is_healthy())

@@ -460,6 +460,18 @@ impl FlankDamage {
 /// Checks that `fault` fits on its tooth of `geometry` (the checks of
 /// [`super::MeshStiffness::set_faults`] for one fault, without building its tables).
 pub fn check_fault(fault: &ToothFault, geometry: &PairGeometry) -> Result<(), PhysicsError> {
+    let gear = gear_of(fault, geometry)?;
+    match fault.kind {
+        FaultKind::Missing => Ok(()),
+        _ => FlankDamage::new(fault, gear, geometry.face_width_m).map(|_| ()),
+    }
+}
+
+/// The gear that carries `fault`, when its tooth exists there.
+pub(crate) fn gear_of<'a>(
+    fault: &ToothFault,
+    geometry: &'a PairGeometry,
+) -> Result<&'a GearGeometry, PhysicsError> {
     let gear = geometry.gear(fault.gear);
     if fault.tooth >= gear.teeth {
         return Err(PhysicsError::InvalidFault(format!(
@@ -471,10 +483,7 @@ pub fn check_fault(fault: &ToothFault, geometry: &PairGeometry) -> Result<(), Ph
             gear.teeth - 1
         )));
     }
-    match fault.kind {
-        FaultKind::Missing => Ok(()),
-        _ => FlankDamage::new(fault, gear, geometry.face_width_m).map(|_| ()),
-    }
+    Ok(gear)
 }
 
 /// Length of the union of intervals (sorted in place).

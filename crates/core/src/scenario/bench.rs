@@ -568,14 +568,7 @@ impl BenchScenario {
             Some(node) => parse_timeline(node)?,
         };
         timeline.validate()?;
-        let watch = match map.get("watch") {
-            None => Vec::new(),
-            Some(node) => list(node, "watch")?
-                .iter()
-                .enumerate()
-                .map(|(i, item)| Watch::from_yaml(item, &format!("watch[{i}]")))
-                .collect::<Result<_, _>>()?,
-        };
+        let watch = parse_watches(&map)?;
         let criteria = match map.get("criteria") {
             None => PassCriteria::default(),
             Some(node) => parse_criteria(node)?,
@@ -591,6 +584,18 @@ impl BenchScenario {
             watch,
             criteria,
         })
+    }
+}
+
+/// The `watch` list of `map` (empty when absent).
+fn parse_watches(map: &Map<'_>) -> Result<Vec<Watch>, ScenarioFileError> {
+    match map.get("watch") {
+        None => Ok(Vec::new()),
+        Some(node) => list(node, "watch")?
+            .iter()
+            .enumerate()
+            .map(|(i, item)| Watch::from_yaml(item, &format!("watch[{i}]")))
+            .collect(),
     }
 }
 
@@ -949,14 +954,7 @@ impl RunRecord {
             Some(Yaml::Integer(i)) => *i,
             _ => return Err(map.missing("epoch_ns")),
         };
-        let watch = match map.get("watch") {
-            None => Vec::new(),
-            Some(node) => list(node, "watch")?
-                .iter()
-                .enumerate()
-                .map(|(i, item)| Watch::from_yaml(item, &format!("watch[{i}]")))
-                .collect::<Result<_, _>>()?,
-        };
+        let watch = parse_watches(&map)?;
         Ok(Self {
             epoch_ns,
             simulated_s: map

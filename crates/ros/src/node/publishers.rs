@@ -77,15 +77,6 @@ pub struct PublishError {
     pub topic: &'static str,
 }
 
-/// What became of one message given to [`RosPublishers::publish`].
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Publication {
-    /// Handed to DDS for the matched subscriptions (or the run has no such topic).
-    Sent,
-    /// Not written: no subscription has matched the topic.
-    NoSubscriber,
-}
-
 /// The publishers of every output topic the run has.
 pub struct RosPublishers {
     imu: [Option<Publisher<Imu>>; 2],
@@ -195,45 +186,38 @@ impl RosPublishers {
         self.open(node, id)
     }
 
-    /// Publishes one message, by value, unless no subscription has matched its topic. Unpaced
-    /// runs await reliable back-pressure; paced ones never wait (a message that cannot go out
-    /// is an error, counted by the caller as dropped).
-    pub async fn publish(
-        &mut self,
-        message: TopicMessage,
-        node: &RosNode,
-    ) -> Result<Publication, PublishError> {
+    /// Publishes one message, by value (the caller skips topics no subscription matched,
+    /// [`RosPublishers::has_subscriber`]). Unpaced runs await reliable back-pressure; paced
+    /// ones never wait (a message that cannot go out is an error, counted by the caller as
+    /// dropped).
+    pub async fn publish(&mut self, message: TopicMessage) -> Result<(), PublishError> {
         let topic = message.topic();
         let wait = self.delivery == Delivery::Unpaced;
-        let sent = match message.payload {
-            TopicPayload::Imu(s, m) => send(&self.imu[s.index()], m, wait, node).await,
-            TopicPayload::Vibration(s, m) => send(&self.vibration[s.index()], m, wait, node).await,
-            TopicPayload::Features(m) => send(&self.features, m, wait, node).await,
-            TopicPayload::GroundTruth(m) => send(&self.ground_truth, m, wait, node).await,
-            TopicPayload::Diagnostics(m) => send(&self.diagnostics, m, wait, node).await,
-            TopicPayload::Clock(m) => send(&self.clock, m, wait, node).await,
-            TopicPayload::Spectrum(m) => send(&self.spectrum, m, wait, node).await,
+        let ok = match message.payload {
+            TopicPayload::Imu(s, m) => send(&self.imu[s.index()], m, wait).await,
+            TopicPayload::Vibration(s, m) => send(&self.vibration[s.index()], m, wait).await,
+            TopicPayload::Features(m) => send(&self.features, m, wait).await,
+            TopicPayload::GroundTruth(m) => send(&self.ground_truth, m, wait).await,
+            TopicPayload::Diagnostics(m) => send(&self.diagnostics, m, wait).await,
+            TopicPayload::Clock(m) => send(&self.clock, m, wait).await,
+            TopicPayload::Spectrum(m) => send(&self.spectrum, m, wait).await,
         };
-        sent.ok_or(PublishError { topic })
+        if ok {
+            Ok(())
+        } else {
+            Err(PublishError { topic })
+        }
     }
 }
 
-/// Sends on `publisher` if the run has it and a subscription matched it; `None` when the
-/// publisher refused. A message of an absent topic counts as sent, as a topic nobody created
-/// has nobody to miss it.
-async fn send<M: Message>(
-    publisher: &Option<Publisher<M>>,
-    message: M,
-    wait: bool,
-    node: &RosNode,
-) -> Option<Publication> {
-    let sent = match publisher {
+/// Sends on `publisher` if the run has it (a message of an absent topic counts as sent, as a
+/// topic nobody created has nobody to miss it).
+async fn send<M: Message>(publisher: &Option<Publisher<M>>, message: M, wait: bool) -> bool {
+    match publisher {
         None => true,
-        Some(p) if node.subscription_count(p) == 0 => return Some(Publication::NoSubscriber),
         Some(p) if wait => p.async_publish(message).await.is_ok(),
         Some(p) => p.publish(message).is_ok(),
-    };
-    sent.then_some(Publication::Sent)
+    }
 }
 
 #[cfg(test)]

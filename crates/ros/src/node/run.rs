@@ -19,7 +19,7 @@ use ros2_client::ParameterValue;
 use super::inputs::{InputTopic, LogRateLimit, screen_input};
 use super::pacing::{LatenessStats, Pacer};
 use super::params::{NODE_NAME, NodeParamError, NodeSetup, RuntimeChange, check_runtime_change};
-use super::publishers::{Publication, RosPublishers, message_type_name};
+use super::publishers::{RosPublishers, message_type_name};
 use crate::msgs::RosType;
 use crate::msgs::std_msgs::Float64;
 use crate::recording::{BagError, RawTopicId, TopicBag, TopicBagLayout};
@@ -745,9 +745,8 @@ impl Publishing<'_> {
             // A message nobody takes (no subscription matched its topic, no bag, no live
             // view) is let go at once: waiting for its deadline would cost the loop a wake-up
             // per message (5000 a second for the IMU topic) for nothing.
-            let taken = self.recorder.is_some()
-                || self.live.is_some()
-                || self.publishers.has_subscriber(front.id(), self.node);
+            let subscribed = self.publishers.has_subscriber(front.id(), self.node);
+            let taken = subscribed || self.recorder.is_some() || self.live.is_some();
             if taken && now < self.pacer.deadline(front.due_ns) {
                 break;
             }
@@ -782,15 +781,20 @@ impl Publishing<'_> {
             let due_ns = message.due_ns;
             self.last_due_ns = self.last_due_ns.max(due_ns);
             let id = message.id();
-            let publication = self.publishers.publish(message, self.node).await;
-            if publication.is_err() && self.publishers.fails_when_window_full(id) {
+            // Recorded or served live, but nobody subscribed: not written to DDS.
+            let sent = if subscribed {
+                Some(self.publishers.publish(message).await.is_ok())
+            } else {
+                None
+            };
+            if sent == Some(false) && self.publishers.fails_when_window_full(id) {
                 self.renew_publisher(id);
             }
             let mut s = self.status.lock().unwrap_or_else(|e| e.into_inner());
-            match publication {
-                Ok(Publication::Sent) => self.published += 1,
-                Ok(Publication::NoSubscriber) => self.unsubscribed += 1,
-                Err(_) => s.dropped_messages += 1,
+            match sent {
+                Some(true) => self.published += 1,
+                Some(false) => s.dropped_messages += 1,
+                None => self.unsubscribed += 1,
             }
             // Achieved factor over windows of about one wall second.
             let wall = self.window.0.elapsed();
