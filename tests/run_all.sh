@@ -91,18 +91,32 @@ forbid gearbox_sim_ros parquet arrow-array plotters
 forbid gearbox_sim_dataset plotters
 echo "layers ok"
 
-step "cargo test"
-cargo test --locked
-
-step "peer tests (private network namespace)"
-cargo build --locked --bins --examples
-# The node's peer tests run it at real time: they need the optimised build.
-cargo build --locked --release --bin gearbox_sim
+step "release build: every binary the peer tests run, in one invocation"
+# One cargo invocation unifies the features of the binary and the examples, so nothing is
+# compiled twice (the scenario bench's reference node and the secured peer are examples).
+cargo build --locked --release -p gearbox_sim -p gearbox_sim_ros --bins --examples
 # The Fast DDS peer (skipped when its sources did not change); test_fastdds.py builds it too.
 tests/peers/fastdds/build.sh
-# The reference diagnostic node under the scenario bench (light dev-dependencies: its crate's).
-cargo build --locked --release -p gearbox_sim_ros --example diagnostic_node
-tests/peers/netns.sh target/peer-venv/bin/python -m pytest tests/peers -q -p no:cacheprovider
+
+step "cargo test (niced) beside the peer tests (private network namespace)"
+# The peer tests mostly wait on real time; the Rust tests (build and run) are CPU-bound. Run
+# together, the Rust tests take the idle CPU at the lowest priority, so the real-time node and
+# its peers are not starved. cargo test opens no DDS socket; its output is printed when the
+# peer tests are done.
+cargo_test_log=target/ci-cargo-test.log
+nice -n 19 cargo test --locked >"$cargo_test_log" 2>&1 &
+cargo_test_pid=$!
+peer_status=0
+tests/peers/netns.sh target/peer-venv/bin/python -m pytest tests/peers -q -p no:cacheprovider ||
+    peer_status=$?
+cargo_test_status=0
+wait "$cargo_test_pid" || cargo_test_status=$?
+step "cargo test output"
+cat "$cargo_test_log"
+if [ "$cargo_test_status" -ne 0 ] || [ "$peer_status" -ne 0 ]; then
+    echo "cargo test exited $cargo_test_status, peer tests exited $peer_status" >&2
+    exit 1
+fi
 
 step "network rule: no DDS multicast group on eth0"
 if awk '/^[0-9]/{dev=$2} /^\t/{if (dev=="eth0") print $1}' /proc/net/igmp | grep -qi "FFEF$"; then

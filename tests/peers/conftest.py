@@ -63,6 +63,21 @@ def pytest_configure(config):
         )
 
 
+# Every binary the peer tests run comes from one optimised build (tests/run_all.sh makes it in
+# one cargo invocation, so the features are unified and nothing is compiled twice).
+BUILD_COMMAND = "cargo build --release -p gearbox_sim -p gearbox_sim_ros --bins --examples"
+
+
+def built(relative, override_env=None):
+    """target/release/RELATIVE (the environment variable OVERRIDE_ENV, when set, replaces it);
+    fails the test naming the build command when it is missing."""
+    default = REPO_ROOT / "target" / "release" / relative
+    path = Path(os.environ.get(override_env, default)) if override_env else default
+    if not path.exists():
+        pytest.fail(f"{path} missing: run `{BUILD_COMMAND}` first")
+    return path
+
+
 _domain_ids = itertools.count(11)
 
 
@@ -87,15 +102,8 @@ def rust_env(domain_id, **extra):
 
 @pytest.fixture(scope="session")
 def demo_binary():
-    """The example under test; GEARBOX_DEMO_BIN overrides the default debug build path."""
-    path = Path(
-        os.environ.get(
-            "GEARBOX_DEMO_BIN", REPO_ROOT / "target" / "debug" / "examples" / "ros_plumbing_demo"
-        )
-    )
-    if not path.exists():
-        pytest.fail(f"{path} missing: run `cargo build --example ros_plumbing_demo` first")
-    return path
+    """The example under test; GEARBOX_DEMO_BIN overrides the release build's path."""
+    return built("examples/ros_plumbing_demo", "GEARBOX_DEMO_BIN")
 
 
 @pytest.fixture

@@ -27,6 +27,7 @@ from mcap_ros2.reader import read_ros2_messages
 from rosbags.highlevel import AnyReader
 from rosbags.typesys import Stores, get_types_from_msg, get_typestore
 from ruamel.yaml import YAML
+from conftest import built
 
 REPO = Path(__file__).resolve().parents[2]
 BAGS = ["peer_v8", "peer_v9"]
@@ -136,10 +137,7 @@ def test_pymcap_cli_doctor_passes(bag_root, name):
 
 
 def gearbox_sim():
-    path = Path(os.environ.get("GEARBOX_SIM_BIN", REPO / "target" / "debug" / "gearbox_sim"))
-    if not path.exists():
-        pytest.fail(f"{path} missing: run `cargo build --bins` first")
-    return path
+    return built("gearbox_sim", "GEARBOX_SIM_BIN")
 
 
 @pytest.fixture(scope="module")

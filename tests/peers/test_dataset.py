@@ -12,7 +12,6 @@ the manifest's counts and hashes match the files; a bag per run reads with rosba
 import hashlib
 import json
 import math
-import os
 import subprocess
 from pathlib import Path
 
@@ -21,6 +20,7 @@ import pyarrow.parquet as pq
 import pytest
 from rosbags.highlevel import AnyReader
 from rosbags.typesys import Stores, get_types_from_msg, get_typestore
+from conftest import built
 
 REPO = Path(__file__).resolve().parents[2]
 RULE = "\n" + "=" * 80 + "\n"
@@ -51,10 +51,7 @@ groups:
 
 
 def binary():
-    path = Path(os.environ.get("GEARBOX_SIM_BIN", REPO / "target" / "debug" / "gearbox_sim"))
-    if not path.exists():
-        pytest.fail(f"{path} missing: run `cargo build --bins` first")
-    return path
+    return built("gearbox_sim", "GEARBOX_SIM_BIN")
 
 
 @pytest.fixture(scope="module")

@@ -20,11 +20,10 @@ import queue
 import subprocess
 import threading
 import time
-from pathlib import Path
 
 import pytest
 
-from conftest import REPO_ROOT, rust_env, wait_until
+from conftest import REPO_ROOT, built, rust_env, wait_until
 
 DISCOVERY_TIMEOUT_S = 15.0
 PEER_DIR = REPO_ROOT / "tests" / "peers" / "fastdds"
@@ -48,10 +47,7 @@ def fastdds_peer_binary():
 
 @pytest.fixture(scope="session")
 def node_binary():
-    path = REPO_ROOT / "target" / "release" / "gearbox_sim"
-    if not path.exists():
-        pytest.fail(f"{path} missing: run `cargo build --release --bin gearbox_sim` first")
-    return path
+    return built("gearbox_sim")
 
 
 class FastDdsPeer:

@@ -13,7 +13,6 @@ Runs inside the private network namespace (tests/peers/netns.sh); the server bin
 
 import asyncio
 import json
-import os
 import struct
 import subprocess
 import time
@@ -24,6 +23,7 @@ import websockets
 from mcap.reader import make_reader
 from mcap_ros2.reader import read_ros2_messages
 from rosbags.typesys import Stores, get_types_from_msg, get_typestore
+from conftest import built
 
 REPO = Path(__file__).resolve().parents[2]
 RULE = "=" * 80 + "\n"
@@ -31,10 +31,7 @@ RULE = "=" * 80 + "\n"
 
 @pytest.fixture(scope="module")
 def binary():
-    path = Path(os.environ.get("GEARBOX_SIM_BIN", REPO / "target" / "debug" / "gearbox_sim"))
-    if not path.exists():
-        pytest.fail(f"{path} missing: run `cargo build` first")
-    return path
+    return built("gearbox_sim", "GEARBOX_SIM_BIN")
 
 
 def typestore_from(schema_name, schema_text):

@@ -23,6 +23,7 @@ from pathlib import Path
 
 import pytest
 from rosbags.typesys import Stores, get_types_from_msg, get_typestore
+from conftest import built
 
 REPO = Path(__file__).resolve().parents[2]
 PEER_JS = Path(os.environ.get("GEARBOX_PEER_JS", REPO / "target" / "peer-js"))
@@ -36,10 +37,7 @@ COUNT = 25
 
 @pytest.fixture(scope="module")
 def binary():
-    path = Path(os.environ.get("GEARBOX_SIM_BIN", REPO / "target" / "debug" / "gearbox_sim"))
-    if not path.exists():
-        pytest.fail(f"{path} missing: run `cargo build` first")
-    return path
+    return built("gearbox_sim", "GEARBOX_SIM_BIN")
 
 
 @pytest.fixture(scope="module")

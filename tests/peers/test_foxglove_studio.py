@@ -35,6 +35,7 @@ import pytest
 from PIL import Image
 from ruamel.yaml import YAML
 from websockets.sync.client import connect
+from conftest import built
 
 REPO = Path(__file__).resolve().parents[2]
 PEER_JS = Path(os.environ.get("GEARBOX_PEER_JS", REPO / "target" / "peer-js"))
@@ -48,10 +49,7 @@ MIN_SERIES_PIXELS = 500
 
 
 def gearbox_sim():
-    path = Path(os.environ.get("GEARBOX_SIM_BIN", REPO / "target" / "debug" / "gearbox_sim"))
-    if not path.exists():
-        pytest.fail(f"{path} missing: run `cargo build --bins` first")
-    return path
+    return built("gearbox_sim", "GEARBOX_SIM_BIN")
 
 
 class Handler(SimpleHTTPRequestHandler):

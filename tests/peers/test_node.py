@@ -9,13 +9,10 @@ node's own contract in docs/node.md. Rates get loose bounds: both sides share
 two cores with other work.
 """
 
-import os
 import re
 import signal
-import subprocess
 import time
 import xml.etree.ElementTree as ET
-from pathlib import Path
 
 import pytest
 from cyclonedds.domain import DomainParticipant
@@ -24,7 +21,7 @@ from cyclonedds.pub import DataWriter
 from cyclonedds.sub import DataReader
 from cyclonedds.topic import Topic
 
-from conftest import REPO_ROOT, rust_env, stop_with, wait_until
+from conftest import REPO_ROOT, built, rust_env, stop_with, wait_until
 from node_types import (
     BEST_EFFORT,
     RELIABLE,
@@ -59,10 +56,7 @@ LAUNCH_DIR = REPO_ROOT / "launch_configs"
 @pytest.fixture(scope="session")
 def node_binary():
     """The node under test; GEARBOX_NODE_BIN overrides the release build (real time needs it)."""
-    path = Path(os.environ.get("GEARBOX_NODE_BIN", REPO_ROOT / "target" / "release" / "gearbox_sim"))
-    if not path.exists():
-        pytest.fail(f"{path} missing: run `cargo build --release --bin gearbox_sim` first")
-    return path
+    return built("gearbox_sim", "GEARBOX_NODE_BIN")
 
 
 def start_node(spawn, binary, domain_id, ros_args=(), flags=()):

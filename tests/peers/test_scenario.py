@@ -18,7 +18,7 @@ from pathlib import Path
 import pytest
 from rosbags.highlevel import AnyReader
 
-from conftest import REPO_ROOT, rust_env
+from conftest import REPO_ROOT, built, rust_env
 
 CROSSING_S = 12.0
 DURATION_S = 30.0
@@ -48,10 +48,7 @@ criteria:
 
 @pytest.fixture(scope="module")
 def binary():
-    path = REPO_ROOT / "target" / "release" / "gearbox_sim"
-    if not path.exists():
-        pytest.fail(f"{path} missing: run `cargo build --release --bin gearbox_sim` first")
-    return path
+    return built("gearbox_sim")
 
 
 def run_bench(binary, tmp_path, domain_id, node_args, scenario=SCENARIO, extra=()):
@@ -161,9 +158,7 @@ def test_a_bad_scenario_file_names_the_key_and_exits_2(binary, tmp_path, domain_
 
 
 def test_the_reference_node_detects_the_shipped_sudden_crack(binary, tmp_path, domain_id):
-    node = REPO_ROOT / "target" / "release" / "examples" / "diagnostic_node"
-    if not node.exists():
-        pytest.fail(f"{node} missing: run `cargo build --release -p gearbox_sim_ros --example diagnostic_node`")
+    node = built("examples/diagnostic_node")
     scenario = REPO_ROOT / "launch_configs" / "scenarios" / "sudden_crack_1p5mm.yaml"
     bag = tmp_path / "bag"
     argv = [str(binary), "scenario", "run", str(scenario), "--bag", str(bag), "--format", "json",

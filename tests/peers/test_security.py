@@ -16,14 +16,12 @@ control that the same capture does find them.
 """
 
 import json
-import os
 import shutil
 import socket
 import subprocess
 import struct
 import threading
 import time
-from pathlib import Path
 
 import pytest
 from cyclonedds.domain import DomainParticipant
@@ -32,7 +30,7 @@ from cyclonedds.pub import DataWriter
 from cyclonedds.sub import DataReader
 from cyclonedds.topic import Topic
 
-from conftest import REPO_ROOT, rust_env, wait_until
+from conftest import REPO_ROOT, built, rust_env, wait_until
 from node_types import BEST_EFFORT, RELIABLE, Float64, Imu
 
 NAMESPACE = "/gb"
@@ -54,18 +52,12 @@ IMU_FRAME_ID = b"imu_link\x00"
 
 @pytest.fixture(scope="session")
 def node_binary():
-    path = Path(os.environ.get("GEARBOX_NODE_BIN", REPO_ROOT / "target" / "release" / "gearbox_sim"))
-    if not path.exists():
-        pytest.fail(f"{path} missing: run `cargo build --release --bin gearbox_sim` first")
-    return path
+    return built("gearbox_sim", "GEARBOX_NODE_BIN")
 
 
 @pytest.fixture(scope="session")
 def peer_binary():
-    path = REPO_ROOT / "target" / "debug" / "examples" / "secure_peer"
-    if not path.exists():
-        pytest.fail(f"{path} missing: run `cargo build --example secure_peer` first")
-    return path
+    return built("examples/secure_peer")
 
 
 def make_keystore(path, *enclaves, extra=()):

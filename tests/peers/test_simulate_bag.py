@@ -12,7 +12,6 @@ A bag cut short (as a killed writer leaves it) is restored by `gearbox_sim bag r
 
 import dataclasses
 import math
-import os
 import shutil
 import subprocess
 import sys
@@ -25,6 +24,7 @@ from mcap_ros2.reader import read_ros2_messages
 from rosbags.highlevel import AnyReader
 from rosbags.typesys import Stores, get_types_from_msg, get_typestore
 from ruamel.yaml import YAML
+from conftest import built
 
 REPO = Path(__file__).resolve().parents[2]
 RULE = "\n" + "=" * 80 + "\n"
@@ -41,10 +41,7 @@ TOPICS = {
 
 
 def binary():
-    path = Path(os.environ.get("GEARBOX_SIM_BIN", REPO / "target" / "debug" / "gearbox_sim"))
-    if not path.exists():
-        pytest.fail(f"{path} missing: run `cargo build --bins` first")
-    return path
+    return built("gearbox_sim", "GEARBOX_SIM_BIN")
 
 
 def simulate_bag(directory, *extra):
