@@ -68,7 +68,7 @@ def test_soak_pause_is_reported_and_the_node_keeps_its_schedule(figures):
     assert "(factor 1.000)" in figures["summary"] or "(factor 0.99" in figures["summary"], figures["summary"]
 
 
-@pytest.mark.xfail(strict=True, reason="known defect, docs/node.md 'Soak': RSS grows about "
-                   "1.5 MiB/min under the soak's load and steps up at each flood; not yet found")
+@pytest.mark.xfail(strict=True, reason="known defect, docs/node.md 'Soak': RSS steps up at each "
+                   "flood and ramps with the stalled reader's 8192-sample window; not yet flat")
 def test_soak_memory_is_flat(figures):
     assert figures["rss_mib"]["growth_first_to_last_quarter"] < 4.0, figures["rss_series_mib"]
