@@ -9,6 +9,7 @@ find_package(std_msgs REQUIRED)
 rosidl_generate_interfaces(${PROJECT_NAME}
   "msg/VibrationBatch.msg"
   "msg/GearFaultFeatures.msg"
+  "msg/GearFault.msg"
   "msg/GearboxState.msg"
   "msg/GearSpectrum.msg"
   DEPENDENCIES std_msgs

@@ -38,3 +38,7 @@ uint32[] driver_teeth_in_contact
 uint32[] driven_teeth_in_contact
 # True while the cracked tooth is one of the teeth in contact.
 bool cracked_tooth_in_contact
+
+# Every active fault (the crack above included when its depth is > 0; spall, pitting, chip,
+# missing tooth), as the engine simulates it at this instant (run-time changes included).
+GearFault[] faults

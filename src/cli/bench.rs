@@ -129,6 +129,14 @@ pub struct BenchReport {
     pub crack_change_s: f64,
     /// Maps rebuilt per crack change.
     pub crack_change_maps: u64,
+    /// Time to apply one change of a fault's severity in fast mode (a spall's depth: the maps
+    /// where the spalled tooth is in contact), median, s.
+    pub fault_change_s: f64,
+    /// Maps rebuilt per such change.
+    pub fault_change_maps: u64,
+    /// Time to apply a fault change that rebuilds the whole table (a missing tooth switched
+    /// on or off), median, s.
+    pub fault_table_rebuild_s: f64,
     /// Samples per period of the fast-mode table.
     pub table_samples: usize,
     /// Output sample rate, Hz.
@@ -355,6 +363,34 @@ pub fn measure(args: &BenchArgs) -> Result<BenchReport, BenchCommandError> {
         times.push(start.elapsed().as_secs_f64());
     }
     let crack_change_maps = (sim.stats().maps_rebuilt - before) / changes;
+    // Fault changes in fast mode: a spall's depth (severity only) and a missing tooth switched
+    // on and off (new teeth and jump instants: the whole table). On teeth of their own, away
+    // from the crack's.
+    let mut faults = fast_cfg.faults.clone();
+    faults.spall.tooth = 10;
+    faults.spall.depth_m = 0.2e-3;
+    let mut faulted_cfg = fast_cfg.clone();
+    faulted_cfg.faults = faults.clone();
+    let mut sim = faulted_cfg.dynamics_simulator(faulted_cfg.constant_inputs())?;
+    sim.settle()?;
+    let mut severity_times = Vec::new();
+    let before = sim.stats().fault_maps_rebuilt;
+    for i in 0..changes {
+        faults.spall.depth_m = if i % 2 == 0 { 0.3e-3 } else { 0.2e-3 };
+        let start = Instant::now();
+        sim.set_faults(&faults.to_faults())?;
+        sim.fill(&mut one)?;
+        severity_times.push(start.elapsed().as_secs_f64());
+    }
+    let fault_change_maps = (sim.stats().fault_maps_rebuilt - before) / changes;
+    let mut table_times = Vec::new();
+    for i in 0..2 * repeats {
+        faults.missing_tooth.tooth = if i % 2 == 0 { 5 } else { -1 };
+        let start = Instant::now();
+        sim.set_faults(&faults.to_faults())?;
+        sim.fill(&mut one)?;
+        table_times.push(start.elapsed().as_secs_f64());
+    }
     let stages = super::bench_stages::measure(
         &config,
         args.stage_duration_s,
@@ -366,6 +402,9 @@ pub fn measure(args: &BenchArgs) -> Result<BenchReport, BenchCommandError> {
         modes,
         crack_change_s: median(times),
         crack_change_maps,
+        fault_change_s: median(severity_times),
+        fault_change_maps,
+        fault_table_rebuild_s: median(table_times),
         table_samples,
         sample_rate_hz: fs,
         crack_depth_m: config.crack.depth_m,
@@ -408,6 +447,14 @@ pub fn run(args: &BenchArgs, out: &mut dyn Write) -> Result<(), BenchCommandErro
                 report.crack_change_s * 1e3,
                 report.crack_change_maps,
                 report.table_samples
+            )?;
+            writeln!(
+                out,
+                "fault change (fast mode): spall depth {:.3} ms, {} of {} maps rebuilt; missing tooth on/off (whole table) {:.1} ms",
+                report.fault_change_s * 1e3,
+                report.fault_change_maps,
+                report.table_samples,
+                report.fault_table_rebuild_s * 1e3
             )?;
             writeln!(
                 out,

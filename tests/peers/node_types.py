@@ -109,6 +109,19 @@ class GearFaultFeatures(IdlStruct, typename="gearbox_sim::msg::dds_::GearFaultFe
 
 
 @dataclass
+class GearFault(IdlStruct, typename="gearbox_sim::msg::dds_::GearFault_"):
+    kind: str
+    gear: str
+    tooth: t.int32
+    depth_m: t.float64
+    length_m: t.float64
+    width_m: t.float64
+    count: t.uint32
+    amplitude_m: t.float64
+    phase_rad: t.float64
+
+
+@dataclass
 class GearboxState(IdlStruct, typename="gearbox_sim::msg::dds_::GearboxState_"):
     header: Header
     crack_depth_m: t.float64
@@ -128,6 +141,7 @@ class GearboxState(IdlStruct, typename="gearbox_sim::msg::dds_::GearboxState_"):
     driver_teeth_in_contact: t.sequence[t.uint32]
     driven_teeth_in_contact: t.sequence[t.uint32]
     cracked_tooth_in_contact: bool
+    faults: t.sequence[GearFault]
 
 
 @dataclass

@@ -31,9 +31,10 @@ def require_module(name, package):
                     "(and use a venv with --system-site-packages)")
 
 
-def test_there_are_four_interfaces():
+def test_there_are_five_interfaces():
     assert [p.name for p in MSG_FILES] == [
-        "GearFaultFeatures.msg", "GearSpectrum.msg", "GearboxState.msg", "VibrationBatch.msg"]
+        "GearFault.msg", "GearFaultFeatures.msg", "GearSpectrum.msg", "GearboxState.msg",
+        "VibrationBatch.msg"]
 
 
 def test_rosidl_translates_every_msg_to_idl(tmp_path):

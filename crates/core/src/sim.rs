@@ -279,6 +279,12 @@ impl Gearbox {
         Ok(self.dynamics.set_crack_depth_m(depth_m)?)
     }
 
+    /// Replaces the faults other than the crack from the next sample on
+    /// ([`DynamicsSimulator::set_faults`]; on error nothing changes).
+    pub fn set_faults(&mut self, faults: &[crate::physics::ToothFault]) -> Result<(), SimError> {
+        Ok(self.dynamics.set_faults(faults)?)
+    }
+
     /// Sets the driver speed from the next sample on.
     pub fn set_driver_speed_rpm(&mut self, speed_rpm: f64) -> Result<(), SimError> {
         Ok(self.dynamics.set_driver_speed_rpm(speed_rpm)?)

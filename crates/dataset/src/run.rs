@@ -6,7 +6,7 @@ use std::collections::BTreeMap;
 use super::sweep::RunPlan;
 use super::{BlockRecorder, DatasetError};
 use gearbox_sim_core::config::{GearboxConfig, ValueSource};
-use gearbox_sim_core::physics::GearSide;
+use gearbox_sim_core::physics::{FaultLabel, GearSide, active_fault_labels};
 use gearbox_sim_core::scenario::Scenario;
 use gearbox_sim_core::sensor::{SaturatedSample, SensorSample};
 use gearbox_sim_core::signal::FeatureSet;
@@ -29,6 +29,9 @@ pub struct RunLabels {
     pub crack_gear: String,
     /// Cracked tooth index.
     pub crack_tooth: u32,
+    /// Every active fault (the crack included when its depth is > 0), as the engine simulated
+    /// it, in the engine's order.
+    pub faults: Vec<FaultLabel>,
     /// Load torque, N m.
     pub load_torque_nm: f64,
     /// Driver speed, rpm.
@@ -250,6 +253,7 @@ pub fn simulate_run(
         crack_angle_deg: config.crack.angle_deg,
         crack_gear: config.crack.gear.as_str().to_string(),
         crack_tooth: config.crack.tooth,
+        faults: active_fault_labels(engine.dynamics().model().mesh()),
         load_torque_nm: config.operating.load_torque_nm,
         driver_speed_rpm: config.operating.driver_speed_rpm,
         driver_sensor: sensor_name(GearSide::Driver),

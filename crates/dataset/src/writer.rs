@@ -14,8 +14,8 @@
 use std::sync::Arc;
 
 use arrow_array::{
-    ArrayRef, Float32Array, Float64Array, ListArray, RecordBatch, StringArray, UInt32Array,
-    UInt64Array,
+    ArrayRef, Float32Array, Float64Array, Int64Array, ListArray, RecordBatch, StringArray,
+    UInt32Array, UInt64Array,
 };
 use arrow_schema::{DataType, Field, Schema};
 use parquet::arrow::ArrowWriter;
@@ -24,6 +24,7 @@ use parquet::file::properties::WriterProperties;
 
 use super::DatasetError;
 use super::run::{FeatureRow, RawWindow, RunLabels, RunOutput};
+use gearbox_sim_core::physics::{FAULT_KINDS, FaultLabel};
 use gearbox_sim_core::signal::{FeatureConfig, FeatureSet};
 
 /// Columns under construction.
@@ -43,6 +44,11 @@ impl Columns {
         self.fields.push(Field::new(name, DataType::UInt32, false));
         self.arrays
             .push(Arc::new(UInt32Array::from_iter_values(values)));
+    }
+    fn i64(&mut self, name: &str, values: impl IntoIterator<Item = i64>) {
+        self.fields.push(Field::new(name, DataType::Int64, false));
+        self.arrays
+            .push(Arc::new(Int64Array::from_iter_values(values)));
     }
     fn u64(&mut self, name: &str, values: impl IntoIterator<Item = u64>) {
         self.fields.push(Field::new(name, DataType::UInt64, false));
@@ -124,6 +130,123 @@ pub fn spectral_column_names() -> (Vec<String>, Vec<String>, Vec<String>) {
     (harmonics, sidebands("tracked"), sidebands("other"))
 }
 
+/// The fault columns of the labels, per kind of [`FAULT_KINDS`] after the crack (whose own
+/// columns come first): `{kind}_gear` (`none` when absent), `{kind}_tooth` (-1 when absent or
+/// a whole-gear fault), then its severity columns (0 when absent). A new kind (e.g. a
+/// gear-level `eccentricity` with `amplitude_m`, `phase_rad`) is one more entry here.
+pub const FAULT_COLUMNS: &[(&str, &[(&str, FaultField)])] = &[
+    (
+        "spall",
+        &[
+            ("spall_depth_m", FaultField::DepthM),
+            ("spall_length_m", FaultField::LengthM),
+            ("spall_width_m", FaultField::WidthM),
+        ],
+    ),
+    (
+        "pitting",
+        &[
+            ("pitting_count", FaultField::Count),
+            ("pitting_depth_m", FaultField::DepthM),
+            ("pitting_max_radius_m", FaultField::LengthM),
+        ],
+    ),
+    (
+        "chip",
+        &[
+            ("chip_length_m", FaultField::LengthM),
+            ("chip_width_m", FaultField::WidthM),
+        ],
+    ),
+    ("missing_tooth", &[]),
+];
+
+/// A severity field of a [`FaultLabel`] as a label column.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum FaultField {
+    /// `depth_m`.
+    DepthM,
+    /// `length_m`.
+    LengthM,
+    /// `width_m`.
+    WidthM,
+    /// `count` (a u32 column).
+    Count,
+    /// `amplitude_m`.
+    AmplitudeM,
+    /// `phase_rad`.
+    PhaseRad,
+}
+
+impl FaultField {
+    fn of(self, label: &FaultLabel) -> f64 {
+        match self {
+            FaultField::DepthM => label.depth_m,
+            FaultField::LengthM => label.length_m,
+            FaultField::WidthM => label.width_m,
+            FaultField::Count => f64::from(label.count),
+            FaultField::AmplitudeM => label.amplitude_m,
+            FaultField::PhaseRad => label.phase_rad,
+        }
+    }
+}
+
+/// The active kinds of a run joined by `+` in [`FAULT_KINDS`] order (`none` when healthy), e.g.
+/// `crack+spall`.
+pub fn fault_kinds(labels: &RunLabels) -> String {
+    let mut kinds: Vec<&str> = labels.faults.iter().map(|f| f.kind).collect();
+    kinds.sort_by_key(|k| {
+        FAULT_KINDS
+            .iter()
+            .position(|x| x == k)
+            .unwrap_or(usize::MAX)
+    });
+    kinds.dedup();
+    if kinds.is_empty() {
+        "none".to_string()
+    } else {
+        kinds.join("+")
+    }
+}
+
+fn fault_columns<'a>(columns: &mut Columns, labels: impl Iterator<Item = &'a RunLabels> + Clone) {
+    let kinds: Vec<String> = labels.clone().map(fault_kinds).collect();
+    columns.string("fault_kinds", kinds.iter().map(String::as_str));
+    columns.u32("fault_count", labels.clone().map(|l| l.faults.len() as u32));
+    for (kind, fields) in FAULT_COLUMNS {
+        // The first fault of the kind (a tooth carries one fault; a second one of a kind is
+        // in `fault_kinds` and `fault_count` only).
+        let first = |l: &'a RunLabels| l.faults.iter().find(|f| f.kind == *kind);
+        columns.string(
+            &format!("{kind}_gear"),
+            labels
+                .clone()
+                .map(|l| first(l).map_or("none", |f| f.gear.as_str())),
+        );
+        columns.i64(
+            &format!("{kind}_tooth"),
+            labels
+                .clone()
+                .map(|l| first(l).and_then(|f| f.tooth).map_or(-1, i64::from)),
+        );
+        for &(name, field) in fields.iter() {
+            if field == FaultField::Count {
+                columns.u32(
+                    name,
+                    labels.clone().map(|l| first(l).map_or(0, |f| f.count)),
+                );
+            } else {
+                columns.f64(
+                    name,
+                    labels
+                        .clone()
+                        .map(|l| first(l).map_or(0.0, |f| field.of(f))),
+                );
+            }
+        }
+    }
+}
+
 fn label_columns<'a>(columns: &mut Columns, labels: impl Iterator<Item = &'a RunLabels> + Clone) {
     columns.u64("run_index", labels.clone().map(|l| l.run_index));
     columns.string("label", labels.clone().map(|l| l.label.as_str()));
@@ -132,6 +255,7 @@ fn label_columns<'a>(columns: &mut Columns, labels: impl Iterator<Item = &'a Run
     columns.f64("crack_angle_deg", labels.clone().map(|l| l.crack_angle_deg));
     columns.string("crack_gear", labels.clone().map(|l| l.crack_gear.as_str()));
     columns.u32("crack_tooth", labels.clone().map(|l| l.crack_tooth));
+    fault_columns(columns, labels.clone());
     columns.f64("load_torque_nm", labels.clone().map(|l| l.load_torque_nm));
     columns.f64(
         "driver_speed_rpm",

@@ -64,13 +64,15 @@
 
 use crate::msgs::builtin_interfaces::Time;
 use crate::msgs::diagnostic_msgs::{DiagnosticArray, DiagnosticStatus, KeyValue};
-use crate::msgs::gearbox_sim::{GearFaultFeatures, GearSpectrum, GearboxState, VibrationBatch};
+use crate::msgs::gearbox_sim::{
+    GearFault, GearFaultFeatures, GearSpectrum, GearboxState, VibrationBatch,
+};
 use crate::msgs::geometry_msgs::Vector3;
 use crate::msgs::rosgraph_msgs::Clock;
 use crate::msgs::sensor_msgs::Imu;
 use crate::msgs::std_msgs::Header;
 use gearbox_sim_core::config::GearboxConfig;
-use gearbox_sim_core::physics::{DynamicsSample, FastModeStatus, GearSide};
+use gearbox_sim_core::physics::{DynamicsSample, FastModeStatus, GearSide, active_fault_labels};
 use gearbox_sim_core::sensor::{
     DecimatingLowPass, DecimatingLowPassConfig, SaturatedSample, SensorError, SensorSample,
 };
@@ -798,6 +800,10 @@ impl TopicBuilder {
             driver_teeth_in_contact: driver_teeth,
             driven_teeth_in_contact: driven_teeth,
             cracked_tooth_in_contact: s.cracked_pair_in_contact,
+            faults: active_fault_labels(engine.dynamics().model().mesh())
+                .iter()
+                .map(GearFault::from)
+                .collect(),
         }
     }
 

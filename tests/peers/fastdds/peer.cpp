@@ -173,6 +173,17 @@ std::string json(const gs::VibrationBatch_& m) {
                    {"accel_z_mps2", list(m.accel_z_mps2())},
                    {"noise_stddev_mps2", num(m.noise_stddev_mps2())}});
 }
+std::string json(const gs::GearFault_& f) {
+    return object({{"kind", quote(f.kind())},
+                   {"gear", quote(f.gear())},
+                   {"tooth", num(f.tooth())},
+                   {"depth_m", num(f.depth_m())},
+                   {"length_m", num(f.length_m())},
+                   {"width_m", num(f.width_m())},
+                   {"count", num(f.count())},
+                   {"amplitude_m", num(f.amplitude_m())},
+                   {"phase_rad", num(f.phase_rad())}});
+}
 std::string json(const gs::GearboxState_& m) {
     return object({{"header", json(m.header())},
                    {"crack_depth_m", num(m.crack_depth_m())},
@@ -191,7 +202,8 @@ std::string json(const gs::GearboxState_& m) {
                    {"pairs_in_contact", num(m.pairs_in_contact())},
                    {"driver_teeth_in_contact", list(m.driver_teeth_in_contact())},
                    {"driven_teeth_in_contact", list(m.driven_teeth_in_contact())},
-                   {"cracked_tooth_in_contact", num(m.cracked_tooth_in_contact())}});
+                   {"cracked_tooth_in_contact", num(m.cracked_tooth_in_contact())},
+                   {"faults", list(m.faults(), [](const gs::GearFault_& f) { return json(f); })}});
 }
 std::string json(const dm::KeyValue_& kv) {
     return object({{"key", quote(kv.key())}, {"value", quote(kv.value())}});

@@ -751,31 +751,31 @@ pub static PARAMETERS: &[ParamSpec] = &[
     double_param!(
         "spall.depth_m",
         faults.spall.depth_m,
-        StartupOnly,
+        Runtime,
         "Spall depth below the loaded flank, m; 0 is healthy, below the tip half thickness (default: 0.0)"
     ),
     double_param!(
         "spall.length_m",
         faults.spall.length_m,
-        StartupOnly,
+        Runtime,
         "Spall extent along the profile (involute arc length), m (default: 0.001)"
     ),
     double_param!(
         "spall.width_m",
         faults.spall.width_m,
-        StartupOnly,
+        Runtime,
         "Spall extent across the face width, m (default: 0.005)"
     ),
     double_param!(
         "spall.center_offset_m",
         faults.spall.center_offset_m,
-        StartupOnly,
+        Runtime,
         "Radial offset of the spall centre from the pitch circle, m, + toward the tip (default: 0.0)"
     ),
     double_param!(
         "spall.face_offset_m",
         faults.spall.face_offset_m,
-        StartupOnly,
+        Runtime,
         "Offset of the spall centre from mid-face across the face, m (default: 0.0)"
     ),
     enum_param!(
@@ -795,25 +795,25 @@ pub static PARAMETERS: &[ParamSpec] = &[
     count_param!(
         "pitting.count",
         faults.pitting.count,
-        StartupOnly,
+        Runtime,
         "Number of pits, 0..10000; 0 is healthy (default: 0)"
     ),
     double_param!(
         "pitting.min_radius_m",
         faults.pitting.min_radius_m,
-        StartupOnly,
+        Runtime,
         "Smallest pit radius on the flank, m (default: 0.0002)"
     ),
     double_param!(
         "pitting.max_radius_m",
         faults.pitting.max_radius_m,
-        StartupOnly,
+        Runtime,
         "Largest pit radius on the flank, m (default: 0.0005)"
     ),
     double_param!(
         "pitting.depth_m",
         faults.pitting.depth_m,
-        StartupOnly,
+        Runtime,
         "Depth of every pit, m (default: 0.0001)"
     ),
     double_param!(
@@ -851,13 +851,13 @@ pub static PARAMETERS: &[ParamSpec] = &[
     double_param!(
         "chip.length_m",
         faults.chip.length_m,
-        StartupOnly,
+        Runtime,
         "Chip extent radially down from the tip circle, m; 0 is healthy, above the base circle (default: 0.0)"
     ),
     double_param!(
         "chip.width_m",
         faults.chip.width_m,
-        StartupOnly,
+        Runtime,
         "Face width removed at the tip, m, up to the face width (tip broken off) (default: 0.01)"
     ),
     enum_param!(
@@ -872,7 +872,7 @@ pub static PARAMETERS: &[ParamSpec] = &[
         name: "missing_tooth.tooth",
         kind: ParamKind::Integer,
         description: "Index of the missing tooth, -1 for none (default: -1)",
-        mutability: Mutability::StartupOnly,
+        mutability: Mutability::Runtime,
         get: |c| ParamValue::Integer(c.faults.missing_tooth.tooth),
         set: |c, v| {
             c.faults.missing_tooth.tooth = v.as_i64().ok_or_else(type_error)?;

@@ -289,24 +289,31 @@ impl SplitStepRk4 {
     /// Applies the same steps as [`Self::advance`] to several columns at once, each with its own
     /// forcing (used to build transition maps: the identity columns with forcing 0 and one
     /// column with forcing 1). Returns the start coefficients and whether any stage saw a pair
-    /// with a cracked tooth.
+    /// with a cracked tooth, and one with a faulted tooth.
     pub fn advance_columns(
         &mut self,
         model: &LumpedModel,
         span: &SampleSpan,
         columns: &mut [Vec<f64>],
         forcings_mps2: &[f64],
-    ) -> (MeshCoefficients, bool) {
+    ) -> (MeshCoefficients, bool, bool) {
         self.plan(model, span);
         self.scratch.fit(model.state_len());
         let mut first = None;
-        let mut cracked = false;
-        let touches = |c: &MeshCoefficients| {
-            (0..c.pairs_in_contact as usize).any(|p| model.pair_has_cracked_tooth(c.pair_index[p]))
+        let (mut cracked, mut faulted) = (false, false);
+        let touches = |c: &MeshCoefficients, has: &dyn Fn(i64) -> bool| {
+            (0..c.pairs_in_contact as usize).any(|p| has(c.pair_index[p]))
         };
+        let has_crack = |pair| model.pair_has_cracked_tooth(pair);
+        let has_fault = |pair| model.pair_has_faulted_tooth(pair);
         for i in 0..self.nodes.len() - 1 {
             let c = Self::step_coefficients(model, span, self.nodes[i], self.nodes[i + 1]);
-            cracked |= touches(&c.start) || touches(&c.middle) || touches(&c.end);
+            cracked |= touches(&c.start, &has_crack)
+                || touches(&c.middle, &has_crack)
+                || touches(&c.end, &has_crack);
+            faulted |= touches(&c.start, &has_fault)
+                || touches(&c.middle, &has_fault)
+                || touches(&c.end, &has_fault);
             if first.is_none() {
                 first = Some(c.start);
             }
@@ -314,7 +321,11 @@ impl SplitStepRk4 {
                 Self::rk4_step(model, &c, column, forcing, &mut self.scratch);
             }
         }
-        (first.expect("a span has at least one step"), cracked)
+        (
+            first.expect("a span has at least one step"),
+            cracked,
+            faulted,
+        )
     }
 }
 

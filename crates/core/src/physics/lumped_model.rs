@@ -482,6 +482,9 @@ pub struct LumpedModel {
     jumps: JumpPhases,
     /// The jump fractions of the healthy mesh (before the faults' own).
     base_jump_fractions: Vec<f64>,
+    /// The teeth named by the faults last set, of any severity (zero included): the samples
+    /// where they are in contact are the ones a severity change rebuilds.
+    fault_teeth: Vec<(GearSide, u32)>,
     /// 1/m_p, 1/m_g (1/kg): precomputed, the derivative is on the hot path.
     inverse_mass_per_kg: [f64; 2],
     layout: Layout,
@@ -538,6 +541,7 @@ impl LumpedModel {
             mean_force_per_load_n_per_nm: 1.0 / rg,
             mean_stiffness_n_per_m: 0.0,
             base_jump_fractions: fractions.clone(),
+            fault_teeth: Vec::new(),
             jumps: JumpPhases { fractions },
             inverse_mass_per_kg: [1.0 / dynamics.driver_mass_kg, 1.0 / dynamics.driven_mass_kg],
             layout: Layout::new(dynamics),
@@ -562,9 +566,23 @@ impl LumpedModel {
     /// stiffness jump. On error nothing changes.
     pub fn set_faults(&mut self, faults: &[ToothFault]) -> Result<(), PhysicsError> {
         self.mesh.set_faults(faults)?;
+        let mut teeth: Vec<(GearSide, u32)> = faults.iter().map(|f| (f.gear, f.tooth)).collect();
+        teeth.sort_by_key(|&(g, t)| (g == GearSide::Driven, t));
+        teeth.dedup();
+        self.fault_teeth = teeth;
         self.refresh_jumps();
         self.refresh_means();
         Ok(())
+    }
+
+    /// The teeth named by the faults last set (any severity), sorted.
+    pub fn fault_teeth(&self) -> &[(GearSide, u32)] {
+        &self.fault_teeth
+    }
+
+    /// The phases of a mesh cycle where the steps are split, sorted fractions in [0, 1).
+    pub fn jump_fractions(&self) -> &[f64] {
+        &self.jumps.fractions
     }
 
     fn refresh_jumps(&mut self) {
@@ -908,6 +926,18 @@ impl LumpedModel {
         self.mesh.cracks().any(|c| match c.gear {
             GearSide::Driver => c.tooth == driver,
             GearSide::Driven => c.tooth == driven,
+        })
+    }
+
+    /// Whether pair `pair_index` has a tooth named by a fault (of any severity).
+    pub fn pair_has_faulted_tooth(&self, pair_index: i64) -> bool {
+        if self.fault_teeth.is_empty() {
+            return false;
+        }
+        let (driver, driven) = self.teeth_of_pair(pair_index);
+        self.fault_teeth.iter().any(|&(gear, tooth)| match gear {
+            GearSide::Driver => tooth == driver,
+            GearSide::Driven => tooth == driven,
         })
     }
 

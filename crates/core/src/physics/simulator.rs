@@ -19,6 +19,7 @@ use super::lumped_model::{
     MeshCoefficients, RELATIVE_ROTATION, STATE_LEN, State, VELOCITY, mesh_deflection_m,
 };
 use super::params::ToothCrack;
+use super::tooth_fault::ToothFault;
 use super::transition::TransitionTable;
 
 /// Which integrator produces the samples.
@@ -290,6 +291,10 @@ pub struct SimulatorStats {
     pub crack_updates: u64,
     /// Maps rebuilt after crack changes.
     pub maps_rebuilt: u64,
+    /// Fault changes applied ([`DynamicsSimulator::set_faults`]).
+    pub fault_updates: u64,
+    /// Maps rebuilt after fault changes (a whole table counts all its maps).
+    pub fault_maps_rebuilt: u64,
     /// Samples produced by the general RK4 in fast mode (speed changing or no table).
     pub fallback_samples: u64,
 }
@@ -775,6 +780,49 @@ impl DynamicsSimulator {
         }
         self.crack_override = Some(depth_m);
         self.inputs_fixed_until = self.sample_index;
+        Ok(())
+    }
+
+    /// Replaces the faults other than the crack from the next sample on (spall, pitting, chip,
+    /// missing tooth; [`LumpedModel::set_faults`]). In fast mode the transition maps follow:
+    /// when only severities change (the same teeth, the same step splits) just the maps of the
+    /// samples where a faulted tooth is in contact are rebuilt, as for a crack; otherwise the
+    /// whole table. On error nothing changes.
+    pub fn set_faults(&mut self, faults: &[ToothFault]) -> Result<(), PhysicsError> {
+        let old_teeth = self.model.fault_teeth().to_vec();
+        let old_jumps = self.model.jump_fractions().to_vec();
+        self.model.set_faults(faults)?;
+        self.stats.fault_updates += 1;
+        // The torque forcing follows the mean mesh (the driver's torque ratio).
+        self.forcing_mps2 = self.model.torque_forcing_mps2(self.load_torque_nm);
+        let period = self.model.period_angle_rad();
+        let same_period = period == self.period_angle_rad;
+        if !same_period {
+            // A fault on the other gear appeared or went: the coefficients now repeat after
+            // another number of mesh cycles. Re-express the driver's angle in the new frame.
+            let angle = self.periods as f64 * self.period_angle_rad + self.phase_rad;
+            self.periods = (angle / period).floor() as i64;
+            self.phase_rad = (angle - self.periods as f64 * period).clamp(0.0, period);
+            if self.phase_rad >= period {
+                self.phase_rad = 0.0;
+                self.periods += 1;
+            }
+            self.period_angle_rad = period;
+            self.update_tooth_base(self.periods);
+        }
+        let same_layout = same_period
+            && old_teeth == self.model.fault_teeth()
+            && old_jumps == self.model.jump_fractions();
+        if let Some(table) = &mut self.table {
+            if same_layout {
+                self.stats.fault_maps_rebuilt +=
+                    table.rebuild_faulted(&self.model, &mut self.integrator) as u64;
+            } else {
+                self.table = None;
+                self.update_table();
+                self.stats.fault_maps_rebuilt += self.table.as_ref().map_or(0, |t| t.len() as u64);
+            }
+        }
         Ok(())
     }
 

@@ -28,6 +28,9 @@ pub struct SampleMap {
     pub coefficients: MeshCoefficients,
     /// Whether a cracked tooth is in contact during the sample (its map depends on the crack).
     pub touches_crack: bool,
+    /// Whether a tooth named by a fault (of any severity, zero included) is in contact during
+    /// the sample (its map depends on that fault's severity).
+    pub touches_fault: bool,
     /// Whether a cracked tooth is in contact at the sample instant.
     pub cracked_in_contact: bool,
 }
@@ -152,7 +155,7 @@ impl TransitionTable {
         }
         let mut forcings = vec![0.0; m + 1];
         forcings[m] = 1.0;
-        let (coefficients, touches_crack) =
+        let (coefficients, touches_crack, touches_fault) =
             integrator.advance_columns(model, &span, &mut columns, &forcings);
         let forcing_response = columns.pop().expect("the forcing column");
         let mech_columns = columns.concat();
@@ -164,6 +167,7 @@ impl TransitionTable {
             tail_map,
             coefficients,
             touches_crack,
+            touches_fault,
             cracked_in_contact,
         }
     }
@@ -175,6 +179,21 @@ impl TransitionTable {
         for index in 0..self.maps.len() {
             if self.maps[index].touches_crack {
                 // The tail's own map does not depend on the mesh.
+                let tail_map = self.maps[index].tail_map;
+                self.maps[index] = self.build_map(model, integrator, index, tail_map);
+                rebuilt += 1;
+            }
+        }
+        rebuilt
+    }
+
+    /// Rebuilds the maps that depend on the faults (after [`LumpedModel::set_faults`] changed
+    /// only their severities: the same teeth, the same step splits). Returns how many were
+    /// rebuilt.
+    pub fn rebuild_faulted(&mut self, model: &LumpedModel, integrator: &mut SplitStepRk4) -> usize {
+        let mut rebuilt = 0;
+        for index in 0..self.maps.len() {
+            if self.maps[index].touches_fault {
                 let tail_map = self.maps[index].tail_map;
                 self.maps[index] = self.build_map(model, integrator, index, tail_map);
                 rebuilt += 1;

@@ -2,4 +2,5 @@
 //! module; their docs say what each checks and against which source).
 
 mod dataset_clipping;
+mod dataset_fault_labels;
 mod dataset_spec;

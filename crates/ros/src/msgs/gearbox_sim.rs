@@ -123,6 +123,55 @@ ros_type!(
     include_str!("../../../../msg/GearFaultFeatures.msg")
 );
 
+// gearbox_sim/GearFault
+/// One active gear fault: kind, gear, tooth (-1 for the whole gear) and its severity in
+/// metres (`msg/GearFault.msg`).
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+pub struct GearFault {
+    /// `crack`, `spall`, `pitting`, `chip`, `missing_tooth` (or a gear-level kind).
+    pub kind: String,
+    /// `driver` or `driven`.
+    pub gear: String,
+    /// Faulty tooth, -1 for a fault of the whole gear.
+    pub tooth: i32,
+    /// Depth, m.
+    pub depth_m: f64,
+    /// Length, m.
+    pub length_m: f64,
+    /// Width across the face, m.
+    pub width_m: f64,
+    /// Number of pits.
+    pub count: u32,
+    /// Amplitude of a gear-level fault, m.
+    pub amplitude_m: f64,
+    /// Phase of a gear-level fault, rad.
+    pub phase_rad: f64,
+}
+
+impl From<&gearbox_sim_core::physics::FaultLabel> for GearFault {
+    fn from(label: &gearbox_sim_core::physics::FaultLabel) -> Self {
+        Self {
+            kind: label.kind.to_string(),
+            gear: label.gear.as_str().to_string(),
+            tooth: label
+                .tooth
+                .map_or(-1, |t| i32::try_from(t).unwrap_or(i32::MAX)),
+            depth_m: label.depth_m,
+            length_m: label.length_m,
+            width_m: label.width_m,
+            count: label.count,
+            amplitude_m: label.amplitude_m,
+            phase_rad: label.phase_rad,
+        }
+    }
+}
+
+ros_type!(
+    GearFault,
+    "gearbox_sim/msg/GearFault",
+    include_str!("../../../../msg/GearFault.msg")
+);
+
 // gearbox_sim/GearboxState
 /// Ground truth of the simulated pair (see `msg/GearboxState.msg`).
 #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
@@ -163,6 +212,8 @@ pub struct GearboxState {
     pub driven_teeth_in_contact: Vec<u32>,
     /// Whether the cracked tooth is in contact.
     pub cracked_tooth_in_contact: bool,
+    /// Every active fault (the crack included when its depth is > 0).
+    pub faults: Vec<GearFault>,
 }
 
 ros_type!(

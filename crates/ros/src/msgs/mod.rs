@@ -82,6 +82,7 @@ pub fn registry() -> &'static BTreeMap<String, String> {
             rosgraph_msgs::Clock,
             gearbox_sim::VibrationBatch,
             gearbox_sim::GearFaultFeatures,
+            gearbox_sim::GearFault,
             gearbox_sim::GearboxState,
             gearbox_sim::GearSpectrum,
         )

@@ -3,21 +3,37 @@
 
 use gearbox_sim_core::physics::{CRACK_DEPTH_M, LOAD_TORQUE_NM};
 
-/// The subscribed input topics.
+/// The subscribed input topics (each sets one parameter; the discrete fault settings,
+/// `pitting.count` and `missing_tooth.tooth`, are parameters only: a stream of them makes no
+/// sense).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum InputTopic {
     /// `crack_depth` (std_msgs/Float64, m) -> parameter `crack_depth_m`.
-    CrackDepth,
+    CrackDepth = 0,
     /// `load_torque` (std_msgs/Float64, N m) -> parameter `load_torque_nm`.
-    LoadTorque,
+    LoadTorque = 1,
+    /// `spall_depth` (std_msgs/Float64, m) -> parameter `spall.depth_m`.
+    SpallDepth = 2,
+    /// `chip_length` (std_msgs/Float64, m) -> parameter `chip.length_m`.
+    ChipLength = 3,
 }
 
 impl InputTopic {
+    /// Every input topic, in subscription order (the discriminants index it).
+    pub const ALL: [InputTopic; 4] = [
+        InputTopic::CrackDepth,
+        InputTopic::LoadTorque,
+        InputTopic::SpallDepth,
+        InputTopic::ChipLength,
+    ];
+
     /// The relative topic name.
     pub fn topic(self) -> &'static str {
         match self {
             InputTopic::CrackDepth => "crack_depth",
             InputTopic::LoadTorque => "load_torque",
+            InputTopic::SpallDepth => "spall_depth",
+            InputTopic::ChipLength => "chip_length",
         }
     }
 
@@ -26,6 +42,8 @@ impl InputTopic {
         match self {
             InputTopic::CrackDepth => "crack_depth_m",
             InputTopic::LoadTorque => "load_torque_nm",
+            InputTopic::SpallDepth => "spall.depth_m",
+            InputTopic::ChipLength => "chip.length_m",
         }
     }
 }
@@ -43,6 +61,14 @@ pub fn screen_input(topic: InputTopic, value: f64) -> Result<f64, String> {
         )),
         // Deeper than any tooth of a gear this model accepts.
         InputTopic::CrackDepth if value >= CRACK_DEPTH_M.max => {
+            Err(format!("{name}: {value} m is beyond any tooth"))
+        }
+        InputTopic::SpallDepth | InputTopic::ChipLength if value < 0.0 => Err(format!(
+            "{name}: {value} m is not a non-negative length (0 is healthy)"
+        )),
+        // Larger than any tooth of a gear this model accepts (the tooth's own limit is the
+        // parameter's check).
+        InputTopic::SpallDepth | InputTopic::ChipLength if value >= CRACK_DEPTH_M.max => {
             Err(format!("{name}: {value} m is beyond any tooth"))
         }
         InputTopic::LoadTorque if !LOAD_TORQUE_NM.contains(value) => {
@@ -117,6 +143,17 @@ mod tests {
         }
         for bad in [f64::NAN, -1.0, 1e9] {
             assert!(screen_input(InputTopic::LoadTorque, bad).is_err());
+        }
+        for topic in [InputTopic::SpallDepth, InputTopic::ChipLength] {
+            for bad in [f64::NAN, f64::INFINITY, -1e-6, 2.0] {
+                let err = screen_input(topic, bad).unwrap_err();
+                assert!(err.starts_with(topic.topic()), "{err}");
+            }
+            assert_eq!(screen_input(topic, 0.0), Ok(0.0));
+            assert_eq!(screen_input(topic, 2e-4), Ok(2e-4));
+        }
+        for (index, topic) in InputTopic::ALL.iter().enumerate() {
+            assert_eq!(*topic as usize, index, "ALL is indexed by the discriminant");
         }
         assert_eq!(screen_input(InputTopic::CrackDepth, 0.0012), Ok(0.0012));
         assert_eq!(screen_input(InputTopic::LoadTorque, 80.0), Ok(80.0));

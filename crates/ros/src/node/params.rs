@@ -20,6 +20,7 @@ use crate::ros::RosArgsError;
 use crate::ros::args::RosArgs;
 use crate::ros::node::{ParameterSpec, USE_SIM_TIME};
 use crate::topics::{DiagnosticThresholds, TopicSettings};
+use gearbox_sim_core::config::faults::FaultsConfig;
 use gearbox_sim_core::config::{
     ConfigError, GearboxConfig, Mutability, PARAMETERS, ParamKind, ParamSpec, ParamValue, SetError,
     ValueSource, double_param, doubles_param, param_spec, read_params_file, string_param,
@@ -38,6 +39,18 @@ pub const ENGINE_RUNTIME_PARAMETERS: &[&str] = &[
     "driver_speed_rpm",
     "sensor.driver.noise_density_mps2_per_sqrt_hz",
     "sensor.driven.noise_density_mps2_per_sqrt_hz",
+    "spall.depth_m",
+    "spall.length_m",
+    "spall.width_m",
+    "spall.center_offset_m",
+    "spall.face_offset_m",
+    "pitting.count",
+    "pitting.min_radius_m",
+    "pitting.max_radius_m",
+    "pitting.depth_m",
+    "chip.length_m",
+    "chip.width_m",
+    "missing_tooth.tooth",
 ];
 
 pub use gearbox_sim_core::scenario::{CrackGrowth, TorqueSteps};
@@ -548,6 +561,9 @@ pub enum RuntimeChange {
     DriverSpeed(f64),
     /// New noise density of a sensor, m/s^2/sqrt(Hz).
     NoiseDensity(GearSide, f64),
+    /// New faults beside the crack (a severity of the spall, pitting or chip, or the missing
+    /// tooth changed); the whole validated set, which the engine installs at once.
+    Faults(FaultsConfig),
     /// New diagnostic thresholds.
     Thresholds(DiagnosticThresholds),
 }
@@ -585,9 +601,19 @@ pub fn check_runtime_change(
             ENGINE_RUNTIME_PARAMETERS.join(", ")
         ));
     }
+    let is_fault = ["spall.", "pitting.", "chip.", "missing_tooth."]
+        .iter()
+        .any(|prefix| name.starts_with(prefix));
     let mut next = setup.gearbox.clone();
-    next.apply_runtime(name, &converted)
-        .map_err(|e| e.to_string())?;
+    next.apply_runtime(name, &converted).map_err(|e| {
+        // A fault is checked as a whole (the message names the fault): say which value
+        // made it fail.
+        if is_fault {
+            format!("{name} = {converted}: {e}")
+        } else {
+            e.to_string()
+        }
+    })?;
     let change = match name {
         "crack_depth_m" => RuntimeChange::CrackDepth(next.crack.depth_m),
         "load_torque_nm" => RuntimeChange::LoadTorque(next.operating.load_torque_nm),
@@ -606,6 +632,7 @@ pub fn check_runtime_change(
                 .accelerometer_config()
                 .noise_density_mps2_per_sqrt_hz,
         ),
+        _ if is_fault => RuntimeChange::Faults(next.faults.clone()),
         _ => return Err(format!("parameter `{name}` cannot be changed at run time")),
     };
     setup.gearbox = next;

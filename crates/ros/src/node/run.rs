@@ -281,18 +281,18 @@ fn open_recorder(
     Ok(Some(bag))
 }
 
-/// Step 3: the input topics.
+/// Step 3: the input topics, in [`InputTopic::ALL`] order.
 fn subscribe_inputs(
     node: &mut RosNode,
-) -> Result<[ros2_client::Subscription<Float64>; 2], NodeRunError> {
+) -> Result<Vec<ros2_client::Subscription<Float64>>, NodeRunError> {
     let float64 = message_type_name(<Float64 as RosType>::TYPE_NAME);
-    let mut subscribe = |topic: InputTopic| {
-        node.subscription::<Float64>(topic.topic(), float64.clone(), &qos::RELIABLE_DEFAULT)
-    };
-    Ok([
-        subscribe(InputTopic::CrackDepth)?,
-        subscribe(InputTopic::LoadTorque)?,
-    ])
+    InputTopic::ALL
+        .iter()
+        .map(|topic| {
+            node.subscription::<Float64>(topic.topic(), float64.clone(), &qos::RELIABLE_DEFAULT)
+                .map_err(NodeRunError::from)
+        })
+        .collect()
 }
 
 /// Step 3b: the watched outputs of a bench run, each with its topic in the bag.
@@ -366,7 +366,7 @@ pub fn run(args: &RosArgs, options: &RunOptions) -> Result<RunSummary, NodeRunEr
         epoch_ns: 0,
     };
     let mut recorder = open_recorder(&setup, options, &node, &logger, &layout)?;
-    let [crack_input, torque_input] = subscribe_inputs(&mut node)?;
+    let inputs = subscribe_inputs(&mut node)?;
     let watched = subscribe_watched(&mut node, options, recorder.as_mut())?;
     let changes = node.parameter_changes();
     let spinner = node.spinner()?;
@@ -485,8 +485,7 @@ pub fn run(args: &RosArgs, options: &RunOptions) -> Result<RunSummary, NodeRunEr
         bench_node: node_name.clone(),
         epoch_ns,
     };
-    let result =
-        smol::block_on(executor.run(publishing.run(&shutdown, crack_input, torque_input, watched)));
+    let result = smol::block_on(executor.run(publishing.run(&shutdown, inputs, watched)));
     let (lateness, published, unsubscribed, last_due_ns) = {
         let p = publishing;
         (p.lateness, p.published, p.unsubscribed, p.last_due_ns)
@@ -575,8 +574,7 @@ impl Publishing<'_> {
     async fn run(
         &mut self,
         shutdown: &ShutdownSignal,
-        crack_input: ros2_client::Subscription<Float64>,
-        torque_input: ros2_client::Subscription<Float64>,
+        inputs: Vec<ros2_client::Subscription<Float64>>,
         watched: Vec<(WatchedSubscription, Option<RawTopicId>)>,
     ) -> Result<(), NodeRunError> {
         let mut pending: VecDeque<TopicMessage> = VecDeque::new();
@@ -587,12 +585,16 @@ impl Publishing<'_> {
                 .enumerate()
                 .map(|(i, (subscription, _))| subscription.stream(i)),
         );
-        let mut crack_stream = Box::pin(crack_input.async_stream());
-        let mut torque_stream = Box::pin(torque_input.async_stream());
+        let mut input_stream = futures::stream::select_all(
+            inputs
+                .iter()
+                .zip(InputTopic::ALL)
+                .map(|(s, topic)| Box::pin(s.async_stream().map(move |item| (topic, item)))),
+        );
         let mut stop = Box::pin(shutdown.wait().fuse());
         let mut simulation_done = false;
         // Newest screened value of each input topic, set at the next turn of the loop.
-        let mut requested: [Option<f64>; 2] = [None, None];
+        let mut requested = [None; InputTopic::ALL.len()];
         let start = self.start;
         loop {
             if shutdown.is_requested() || (simulation_done && pending.is_empty()) {
@@ -618,15 +620,9 @@ impl Publishing<'_> {
                     Ok(chunk) => pending.extend(chunk),
                     Err(_) => simulation_done = true,
                 },
-                item = crack_stream.next() => if let Some(Ok((msg, _))) = item {
-                    match screen_input(InputTopic::CrackDepth, msg.data) {
-                        Ok(v) => requested[0] = Some(v),
-                        Err(why) => self.book.reject(self.logger, start.elapsed().as_secs_f64(), &why),
-                    }
-                },
-                item = torque_stream.next() => if let Some(Ok((msg, _))) = item {
-                    match screen_input(InputTopic::LoadTorque, msg.data) {
-                        Ok(v) => requested[1] = Some(v),
+                item = input_stream.next() => if let Some((topic, Ok((msg, _)))) = item {
+                    match screen_input(topic, msg.data) {
+                        Ok(v) => requested[topic as usize] = Some(v),
                         Err(why) => self.book.reject(self.logger, start.elapsed().as_secs_f64(), &why),
                     }
                 },
@@ -663,14 +659,11 @@ impl Publishing<'_> {
 
     /// Applies the screened topic inputs, logs rejections, forwards accepted parameter
     /// changes to the engine and updates the status's rejection counts.
-    fn take_inputs(&mut self, requested: &mut [Option<f64>; 2]) {
+    fn take_inputs(&mut self, requested: &mut [Option<f64>; InputTopic::ALL.len()]) {
         let now_s = self.start.elapsed().as_secs_f64();
         // Topic inputs go through the parameters, so `ros2 param get` shows them and one
         // validator judges every source (it queues its own rejections).
-        for (slot, topic) in [InputTopic::CrackDepth, InputTopic::LoadTorque]
-            .iter()
-            .enumerate()
-        {
+        for (slot, topic) in InputTopic::ALL.iter().enumerate() {
             if let Some(value) = requested[slot].take() {
                 let _ = self
                     .node
@@ -980,6 +973,10 @@ impl Simulation {
                 .engine
                 .set_noise_density(side, d)
                 .map_err(|e| refused("noise density", e)),
+            RuntimeChange::Faults(faults) => self
+                .engine
+                .set_faults(&faults.to_faults())
+                .map_err(|e| refused("faults", e)),
             RuntimeChange::Thresholds(t) => {
                 self.builder.set_thresholds(t);
                 Ok(())

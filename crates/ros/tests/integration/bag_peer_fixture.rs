@@ -8,7 +8,9 @@ use std::path::Path;
 
 use gearbox_sim_ros::msgs::builtin_interfaces::Time;
 use gearbox_sim_ros::msgs::diagnostic_msgs::{DiagnosticArray, DiagnosticStatus, KeyValue};
-use gearbox_sim_ros::msgs::gearbox_sim::{GearFaultFeatures, GearboxState, VibrationBatch};
+use gearbox_sim_ros::msgs::gearbox_sim::{
+    GearFault, GearFaultFeatures, GearboxState, VibrationBatch,
+};
 use gearbox_sim_ros::msgs::geometry_msgs::{Quaternion, Vector3};
 use gearbox_sim_ros::msgs::rosgraph_msgs::Clock;
 use gearbox_sim_ros::msgs::sensor_msgs::Imu;
@@ -110,6 +112,24 @@ fn write_peer_bag(dir: &Path, version: MetadataVersion) -> usize {
             driver_teeth_in_contact: if i % 3 == 0 { vec![4, 5] } else { vec![4] },
             driven_teeth_in_contact: vec![(i % 50) as u32],
             cracked_tooth_in_contact: i % 5 == 0,
+            faults: vec![
+                GearFault {
+                    kind: "crack".into(),
+                    gear: "driven".into(),
+                    tooth: 3,
+                    depth_m: 0.0012,
+                    ..Default::default()
+                },
+                GearFault {
+                    kind: "spall".into(),
+                    gear: "driver".into(),
+                    tooth: 7,
+                    depth_m: 2.0e-4,
+                    length_m: 1.0e-3,
+                    width_m: 5.0e-3,
+                    ..Default::default()
+                },
+            ],
         };
         bag.write(state, &st, t).unwrap();
         expected.push(json!({"topic": "/gearbox/state", "log_time": t, "msg": st}));

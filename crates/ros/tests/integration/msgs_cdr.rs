@@ -7,7 +7,9 @@
 
 use gearbox_sim_ros::msgs::builtin_interfaces::Time;
 use gearbox_sim_ros::msgs::diagnostic_msgs::{DiagnosticArray, DiagnosticStatus, KeyValue};
-use gearbox_sim_ros::msgs::gearbox_sim::{GearFaultFeatures, GearboxState, VibrationBatch};
+use gearbox_sim_ros::msgs::gearbox_sim::{
+    GearFault, GearFaultFeatures, GearboxState, VibrationBatch,
+};
 use gearbox_sim_ros::msgs::geometry_msgs::{Quaternion, Vector3};
 use gearbox_sim_ros::msgs::rosgraph_msgs::Clock;
 use gearbox_sim_ros::msgs::sensor_msgs::Imu;
@@ -178,6 +180,26 @@ fn every_type_round_trips_with_random_contents() {
             driver_teeth_in_contact: vec![rng.random(), rng.random()],
             driven_teeth_in_contact: vec![rng.random()],
             cracked_tooth_in_contact: rng.random(),
+            faults: vec![
+                GearFault {
+                    kind: "spall".into(),
+                    gear: "driven".into(),
+                    tooth: rng.random_range(0..40),
+                    depth_m: rng.random(),
+                    length_m: rng.random(),
+                    width_m: rng.random(),
+                    ..Default::default()
+                },
+                GearFault {
+                    kind: "eccentricity".into(),
+                    gear: "driver".into(),
+                    tooth: -1,
+                    count: rng.random(),
+                    amplitude_m: rng.random(),
+                    phase_rad: rng.random(),
+                    ..Default::default()
+                },
+            ],
             ..Default::default()
         });
     }

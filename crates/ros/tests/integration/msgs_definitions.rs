@@ -8,7 +8,9 @@
 use gearbox_sim_ros::msgs::builtin_interfaces::{Duration, Time};
 use gearbox_sim_ros::msgs::definition::{self, ArrayKind, BaseType, DefinitionError};
 use gearbox_sim_ros::msgs::diagnostic_msgs::{DiagnosticArray, DiagnosticStatus, KeyValue};
-use gearbox_sim_ros::msgs::gearbox_sim::{GearFaultFeatures, GearboxState, VibrationBatch};
+use gearbox_sim_ros::msgs::gearbox_sim::{
+    GearFault, GearFaultFeatures, GearboxState, VibrationBatch,
+};
 use gearbox_sim_ros::msgs::geometry_msgs::{Quaternion, Vector3};
 use gearbox_sim_ros::msgs::rosgraph_msgs::Clock;
 use gearbox_sim_ros::msgs::sensor_msgs::Imu;
@@ -61,9 +63,11 @@ fn every_wire_type_matches_its_msg_file() {
     check_layout(&GearboxState {
         driver_teeth_in_contact: vec![0],
         driven_teeth_in_contact: vec![0],
+        faults: vec![GearFault::default()],
         ..Default::default()
     })
     .unwrap();
+    check_layout(&GearFault::default()).unwrap();
 }
 
 // A Vector3 look-alike with two fields swapped: the check must reject it.

@@ -7,7 +7,7 @@
 use gearbox_sim_ros::msgs::builtin_interfaces::Time;
 use gearbox_sim_ros::msgs::diagnostic_msgs::{DiagnosticArray, DiagnosticStatus, KeyValue};
 use gearbox_sim_ros::msgs::gearbox_sim::{
-    GearFaultFeatures, GearSpectrum, GearboxState, VibrationBatch,
+    GearFault, GearFaultFeatures, GearSpectrum, GearboxState, VibrationBatch,
 };
 use gearbox_sim_ros::msgs::geometry_msgs::{Quaternion, Vector3};
 use gearbox_sim_ros::msgs::rosgraph_msgs::Clock;
@@ -79,6 +79,7 @@ fn our_types_hash_to_well_formed_distinct_values() {
         hash_of::<GearFaultFeatures>(),
         hash_of::<GearboxState>(),
         hash_of::<GearSpectrum>(),
+        hash_of::<GearFault>(),
     ];
     for hash in &hashes {
         let hex = hash.strip_prefix("RIHS01_").expect("RIHS01 prefix");

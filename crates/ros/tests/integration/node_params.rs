@@ -534,3 +534,90 @@ fn params_files_are_typed_by_the_same_rcl_rules_as_p_values() {
     assert_eq!(from_file.node.topics.hardware_id, "42");
     assert_eq!(from_file, from_p);
 }
+
+/// The fault severities at run time: each accepted set hands the engine the whole validated
+/// fault set; each rejection names the parameter and its value and leaves the setup as it was
+/// (docs/node.md, "Parameters").
+#[test]
+fn fault_severities_are_set_at_run_time_and_bad_ones_are_named() {
+    let mut setup = NodeSetup::default();
+    let Ok(RuntimeChange::Faults(faults)) =
+        check_runtime_change(&mut setup, "spall.depth_m", &ParameterValue::Double(2e-4))
+    else {
+        panic!("spall.depth_m is settable at run time");
+    };
+    assert_eq!(faults.spall.depth_m, 2e-4);
+    assert_eq!(setup.gearbox.faults.spall.depth_m, 2e-4);
+    let Ok(RuntimeChange::Faults(faults)) = check_runtime_change(
+        &mut setup,
+        "missing_tooth.tooth",
+        &ParameterValue::Integer(4),
+    ) else {
+        panic!("missing_tooth.tooth is settable at run time");
+    };
+    assert_eq!(
+        (faults.spall.depth_m, faults.missing_tooth.tooth),
+        (2e-4, 4)
+    );
+    for name in [
+        "spall.length_m",
+        "spall.width_m",
+        "pitting.count",
+        "pitting.depth_m",
+        "chip.length_m",
+        "chip.width_m",
+    ] {
+        assert!(ENGINE_RUNTIME_PARAMETERS.contains(&name), "{name}");
+    }
+
+    let before = setup.clone();
+    for (name, value, expect) in [
+        // Deeper than the tooth is thick.
+        (
+            "spall.depth_m",
+            ParameterValue::Double(0.01),
+            "spall.depth_m = 0.01",
+        ),
+        (
+            "spall.depth_m",
+            ParameterValue::Double(f64::NAN),
+            "spall.depth_m",
+        ),
+        // Past the base circle.
+        (
+            "chip.length_m",
+            ParameterValue::Double(0.05),
+            "chip.length_m = 0.05",
+        ),
+        (
+            "missing_tooth.tooth",
+            ParameterValue::Integer(99),
+            "does not exist",
+        ),
+        // Tooth 0 of the driven gear carries the spall.
+        (
+            "missing_tooth.tooth",
+            ParameterValue::Integer(0),
+            "give each fault its own tooth",
+        ),
+        (
+            "pitting.count",
+            ParameterValue::String("many".into()),
+            "pitting.count",
+        ),
+        (
+            "spall.tooth",
+            ParameterValue::Integer(3),
+            "cannot be changed at run time",
+        ),
+        (
+            "chip.gear",
+            ParameterValue::String("driver".into()),
+            "cannot be changed at run time",
+        ),
+    ] {
+        let err = check_runtime_change(&mut setup, name, &value).unwrap_err();
+        assert!(err.contains(expect), "{name}: {err}");
+        assert_eq!(setup, before, "{name}: a rejected set changes nothing");
+    }
+}
