@@ -286,15 +286,15 @@ const EXPECTED: &[(&str, &str)] = &[
     ),
     (
         "bag/metadata.yaml",
-        "252f1d04eb5d51b30c7b12450ac7d1588a11237d11b9a204a4d1ce11a1b5fd53",
+        "6468b8c06ddc6b2e93edbdba2b33546d1654177241202f7a5d610f077e3f0080",
     ),
     (
         "bag/bag_0.mcap",
-        "6119074270f9a61d4b67e675a0817f69cc85cec11f522736d4113ad6d67667c4",
+        "fbc91de32666107444b3dd37b245ffd8a7900e67ac19f11e27e39b46268368ac",
     ),
     (
         "dataset/manifest.json",
-        "bf323d32ed02926ce30bca4da158e8ece17e4e84e0040033e32cbe3e57d6f559",
+        "68051901ea20adced5bd97b074b4960b05e46b4267b1d96a922cda9b6be4629c",
     ),
     (
         "repro/fig07_mesh_stiffness.csv",
@@ -354,15 +354,15 @@ const EXPECTED_SEED_MODEL: &[(&str, &str)] = &[
     ),
     (
         "bag/metadata.yaml",
-        "252f1d04eb5d51b30c7b12450ac7d1588a11237d11b9a204a4d1ce11a1b5fd53",
+        "6468b8c06ddc6b2e93edbdba2b33546d1654177241202f7a5d610f077e3f0080",
     ),
     (
         "bag/bag_0.mcap",
-        "6689b49dadf07ff26ac97a0022b902e0775ab91511a25408de2277a1761e1417",
+        "d49be8a6175f0dacc3fcd6b90934e4ebde54ec314e5c11a91fb0c520e21d18c3",
     ),
     (
         "dataset/manifest.json",
-        "c51dba688b63c112f5cbe181dd4a5a4cdf7be3fc0706790d4084f5071c76196b",
+        "5adc88cad5d318f70d2e51fbe42857bad89a025da3b4e4bb2dd1d467ff92ad06",
     ),
     (
         "repro/fig07_mesh_stiffness.csv",
