@@ -76,9 +76,21 @@ def jazzy_typestore_with_embedded_types(mcap_path):
         summary = make_reader(f).get_summary()
     for schema in summary.schemas.values():
         if schema.name.startswith("gearbox_sim/"):
-            root_text = schema.data.decode().split(RULE)[0]
-            typestore.register(get_types_from_msg(root_text, schema.name))
+            typestore.register(embedded_types(schema.name, schema.data.decode()))
     return typestore
+
+
+def embedded_types(schema_name, text):
+    """The root type of a ros2msg schema and its gearbox_sim dependencies (GearboxState's
+    GearFault); the standard ones are in the Jazzy store already."""
+    root, *deps = text.split(RULE)
+    types = get_types_from_msg(root, schema_name)
+    for dep in deps:
+        header, _, body = dep.partition("\n")
+        pkg, typ = header.removeprefix("MSG: ").split("/")
+        if pkg == "gearbox_sim":
+            types.update(get_types_from_msg(body, f"{pkg}/msg/{typ}"))
+    return types
 
 
 @pytest.mark.parametrize("name", BAGS)

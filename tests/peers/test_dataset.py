@@ -20,10 +20,11 @@ import numpy as np
 import pyarrow.parquet as pq
 import pytest
 from rosbags.highlevel import AnyReader
-from rosbags.typesys import Stores, get_types_from_msg, get_typestore
+from rosbags.typesys import Stores, get_typestore
+
+from test_bags import embedded_types
 
 REPO = Path(__file__).resolve().parents[2]
-RULE = "\n" + "=" * 80 + "\n"
 # Driver 2000 rpm, driven 25 teeth: 2400 rpm = 40 Hz; 4 revolutions at 20 kHz = 2000 samples.
 WINDOW_SAMPLES = 2000
 DURATION_S = 0.45
@@ -151,6 +152,21 @@ def test_manifest_counts_and_hashes(dataset):
             assert hashlib.sha256((dataset / name).read_bytes()).hexdigest() == digest, name
 
 
+def test_labels_say_which_fault_where_and_how_severe(dataset):
+    # docs/datasets.md, "Fault labels": the spec's crack, none for the healthy runs.
+    labels = pq.read_table(dataset / "labels").to_pydict()
+    for i, label in enumerate(labels["label"]):
+        kinds, count = labels["fault_kinds"][i], labels["fault_count"][i]
+        if label == "healthy":
+            assert (kinds, count) == ("none", 0)
+        else:
+            assert (kinds, count) == ("crack", 1)
+            assert labels["crack_depth_m"][i] == 0.002
+        for kind in ["spall", "pitting", "chip", "missing_tooth"]:
+            assert labels[f"{kind}_gear"][i] == "none" and labels[f"{kind}_tooth"][i] == -1
+        assert labels["spall_depth_m"][i] == 0.0 and labels["pitting_count"][i] == 0
+
+
 def test_bag_per_run_reads_with_rosbags(dataset):
     bag = dataset / "bags" / "run-00000002"
     mcap = bag / "run-00000002_0.mcap"
@@ -159,11 +175,12 @@ def test_bag_per_run_reads_with_rosbags(dataset):
     with open(mcap, "rb") as f:
         for schema in make_reader(f).get_summary().schemas.values():
             if schema.name.startswith("gearbox_sim/"):
-                typestore.register(get_types_from_msg(schema.data.decode().split(RULE)[0],
-                                                      schema.name))
+                typestore.register(embedded_types(schema.name, schema.data.decode()))
     with AnyReader([bag], default_typestore=typestore) as reader:
         truth = [c for c in reader.connections if c.topic == "/gearbox/ground_truth"]
         for connection, _, raw in reader.messages(connections=truth):
             msg = reader.deserialize(raw, connection.msgtype)
             assert msg.crack_depth_m == 0.002
             assert msg.crack_angle_rad == pytest.approx(math.radians(50.0))
+            assert [(f.kind, f.gear, f.tooth, f.depth_m) for f in msg.faults] == [
+                ("crack", "driven", 0, 0.002)]

@@ -76,10 +76,11 @@ def test_the_script_reports_every_class_on_held_out_runs(dataset, tmp_path):
     out_json, out_svg = tmp_path / "result.json", tmp_path / "matrix.svg"
     result = run_script(dataset, "--trees", "40", "--json", out_json, "--svg", out_svg)
     assert result.returncode == 0, result.stderr
-    lines = result.stdout.splitlines()
-    # One matrix row and one precision/recall row per class, in class order.
+    rows = [line.split() for line in result.stdout.splitlines()]
+    numeric = [r for r in rows if r and all(t.replace(".", "", 1).isdigit() for t in r[1:])]
+    # One matrix row (3 counts) and one precision/recall row (3 figures) per class.
     for c in CLASSES:
-        assert sum(1 for line in lines if line.split()[:1] == [c]) == 2, result.stdout
+        assert sum(1 for r in numeric if r[0] == c and len(r) == 4) == 2, result.stdout
     got = json.loads(out_json.read_text())
     assert got["classes"] == CLASSES
     matrix = got["confusion_matrix"]

@@ -23,11 +23,12 @@ import pytest
 from mcap.reader import make_reader
 from mcap_ros2.reader import read_ros2_messages
 from rosbags.highlevel import AnyReader
-from rosbags.typesys import Stores, get_types_from_msg, get_typestore
+from rosbags.typesys import Stores, get_typestore
+
+from test_bags import embedded_types
 from ruamel.yaml import YAML
 
 REPO = Path(__file__).resolve().parents[2]
-RULE = "\n" + "=" * 80 + "\n"
 DURATION_S = 1.0
 TOPICS = {
     "/gearbox/imu/data_raw": "sensor_msgs/msg/Imu",
@@ -75,8 +76,7 @@ def typestore_for(mcap_path):
         summary = make_reader(f).get_summary()
     for schema in summary.schemas.values():
         if schema.name.startswith("gearbox_sim/"):
-            typestore.register(get_types_from_msg(schema.data.decode().split(RULE)[0],
-                                                  schema.name))
+            typestore.register(embedded_types(schema.name, schema.data.decode()))
     return typestore
 
 
