@@ -9,9 +9,11 @@ confusion matrix per class and each class's precision and recall on held-out run
 
 The split is grouped by run: every window of a run is either in the training set or in the
 test set, never in both (windows of one run share its fault draw, its sensor part and its
-noise seed, so a window split would measure memory, not diagnosis). Runs are split within
-each class (a stratified group split), so every class is in both sets. Everything is seeded:
-the same dataset and arguments give the same numbers.
+noise seed, so a window split would measure memory, not diagnosis). The runs of each class
+are dealt into --test-folds folds (a stratified group split); each fold is tested by a forest
+trained on the others and the matrices are summed, so every window is predicted once, by a
+forest that never saw its run (one split alone, with a few runs per class in it, swings by
+tens of percent). Everything is seeded: the same dataset and arguments give the same numbers.
 
     scripts/separability.py DATA_DIR [--json out.json] [--svg out.svg]
 
@@ -79,7 +81,9 @@ def read_features(data_dir, sensor):
 
 
 def separability(x, labels, runs, names, test_folds=4, trees=300, seed=0):
-    """Trains on (test_folds - 1)/test_folds of the runs of each class, tests on the rest."""
+    """Cross-validation by run: the runs of each class are split into `test_folds` folds; each
+    fold is tested once by a forest trained on the other folds, and the confusion matrix sums
+    the folds, so every window is predicted once, by a forest that never saw its run."""
     classes = sorted(set(labels))
     if len(classes) < 2:
         raise SeparabilityError(f"one class only ({classes}): nothing to separate")
@@ -90,14 +94,24 @@ def separability(x, labels, runs, names, test_folds=4, trees=300, seed=0):
             f"classes with fewer runs than --test-folds {test_folds}: {too_few} "
             "(every class needs runs in both the training and the test set)")
     splitter = StratifiedGroupKFold(n_splits=test_folds, shuffle=True, random_state=seed)
-    train, test = next(splitter.split(x, labels, groups=runs))
-    forest = RandomForestClassifier(n_estimators=trees, random_state=seed, n_jobs=1)
-    forest.fit(x[train], labels[train])
-    predicted = forest.predict(x[test])
-    matrix = confusion_matrix(labels[test], predicted, labels=classes)
+    matrix = np.zeros((len(classes), len(classes)), dtype=np.int64)
+    true_all, predicted_all, fold_accuracy, importance = [], [], [], np.zeros(len(names))
+    train_runs = []
+    for fold, (train, test) in enumerate(splitter.split(x, labels, groups=runs)):
+        if set(runs[train]) & set(runs[test]):
+            raise AssertionError("a run in both sets")  # the splitter's contract
+        forest = RandomForestClassifier(n_estimators=trees, random_state=seed + fold, n_jobs=1)
+        forest.fit(x[train], labels[train])
+        predicted = forest.predict(x[test])
+        matrix += confusion_matrix(labels[test], predicted, labels=classes)
+        true_all.extend(labels[test])
+        predicted_all.extend(predicted)
+        fold_accuracy.append(float(np.mean(predicted == labels[test])))
+        importance += forest.feature_importances_ / test_folds
+        train_runs.append(len(set(runs[train])))
     precision, recall, _, support = precision_recall_fscore_support(
-        labels[test], predicted, labels=classes, zero_division=0)
-    importance = sorted(zip(names, forest.feature_importances_), key=lambda p: -p[1])
+        true_all, predicted_all, labels=classes, zero_division=0)
+    ranked = sorted(zip(names, importance), key=lambda p: -p[1])
     return {
         "classes": classes,
         "confusion_matrix": matrix.tolist(),
@@ -105,13 +119,13 @@ def separability(x, labels, runs, names, test_folds=4, trees=300, seed=0):
         "recall": {c: float(r) for c, r in zip(classes, recall)},
         "test_windows": {c: int(s) for c, s in zip(classes, support)},
         "accuracy": float(np.trace(matrix) / matrix.sum()),
-        "train_runs": int(len(set(runs[train]))),
-        "test_runs": int(len(set(runs[test]))),
-        "train_windows": int(len(train)),
+        "fold_accuracy": fold_accuracy,
+        "runs": int(len(set(runs))),
+        "train_runs_per_fold": train_runs,
         "features": names,
-        "top_features": [{"feature": n, "importance": float(v)} for n, v in importance[:10]],
+        "top_features": [{"feature": n, "importance": float(v)} for n, v in ranked[:10]],
         "settings": {"model": "RandomForestClassifier", "trees": trees, "seed": seed,
-                     "split": f"StratifiedGroupKFold({test_folds}) by run_index, first fold"},
+                     "split": f"StratifiedGroupKFold({test_folds}) by run_index, every fold"},
     }
 
 
@@ -119,10 +133,12 @@ def format_report(result):
     """The confusion matrix (rows: true class, columns: predicted) and per-class figures."""
     classes = result["classes"]
     width = max(8, *(len(c) for c in classes)) + 1
+    folds = ", ".join(f"{a:.2f}" for a in result["fold_accuracy"])
     lines = [
-        f"runs: {result['train_runs']} train, {result['test_runs']} test "
-        f"(grouped by run; {result['train_windows']} training windows)",
-        "confusion matrix (rows: true class, columns: predicted; test windows)",
+        f"runs: {result['runs']}, {len(result['fold_accuracy'])} folds grouped by run "
+        f"(each run tested once, by a forest trained on {min(result['train_runs_per_fold'])}-"
+        f"{max(result['train_runs_per_fold'])} other runs)",
+        "confusion matrix (rows: true class, columns: predicted; every window, out of fold)",
         " " * width + "".join(f"{c:>{width}}" for c in classes),
     ]
     for c, row in zip(classes, result["confusion_matrix"]):
@@ -132,7 +148,7 @@ def format_report(result):
     for c in classes:
         lines.append(f"{c:<{width}}{result['precision'][c]:>10.3f}{result['recall'][c]:>10.3f}"
                      f"{result['test_windows'][c]:>10}")
-    lines.append(f"accuracy {result['accuracy']:.3f}")
+    lines.append(f"accuracy {result['accuracy']:.3f} (per fold: {folds})")
     lines.append("top features: " + ", ".join(
         f"{f['feature']} {f['importance']:.3f}" for f in result["top_features"][:5]))
     return "\n".join(lines)
@@ -179,7 +195,7 @@ def main(argv=None):
                         help="windows of this sensor only, or `all` (default: driver)")
     parser.add_argument("--trees", type=int, default=300, help="trees in the forest (default: 300)")
     parser.add_argument("--test-folds", type=int, default=4,
-                        help="1 in this many runs of each class is held out (default: 4)")
+                        help="folds of runs per class, each held out once (default: 4)")
     parser.add_argument("--seed", type=int, default=0, help="seed of the split and the forest")
     args = parser.parse_args(argv)
     if args.trees < 1:

@@ -3,7 +3,7 @@
 Checks the script's contract, not a score: it runs on a dataset directory as an ML user has
 it, prints one confusion-matrix row and one precision/recall line per class, writes the JSON
 and SVG it is asked for, and its split is grouped by run (no run has windows in both sets),
-so the numbers are about runs it has not seen. A dataset it cannot use (one class) is
+so the numbers are about runs it has not seen, and every window is predicted once. A dataset it cannot use (one class) is
 refused with a message and exit code 1. The score on the shipped multi-fault spec is in
 docs/separability.md.
 """
@@ -90,11 +90,13 @@ def test_the_script_reports_every_class_on_held_out_runs(dataset, tmp_path):
     assert all(got["test_windows"][c] > 0 for c in CLASSES), "every class is tested"
     for c in CLASSES:
         assert 0.0 <= got["precision"][c] <= 1.0 and 0.0 <= got["recall"][c] <= 1.0
-    # Grouped by run: 1 run in 4 of each class is held out, whole.
-    assert got["test_runs"] == 3 and got["train_runs"] == 9
+    # Grouped by run, 4 folds: each forest trained on 3 of the 4 runs of each class, every
+    # window of the driver's sensor predicted once.
+    assert got["runs"] == 12 and got["train_runs_per_fold"] == [9, 9, 9, 9]
+    assert len(got["fold_accuracy"]) == 4
     features = pq.read_table(dataset / "features").to_pydict()
     driver_rows = sum(1 for s in features["sensor"] if s == "driver")
-    assert got["train_windows"] + sum(got["test_windows"].values()) == driver_rows
+    assert sum(got["test_windows"].values()) == driver_rows
     # Only indicators are features: no label, operating point or seed.
     for leak in ["label", "run_index", "load_torque_nm", "spall_depth_m", "fault_kinds",
                  "driver_speed_rpm", "noise_seed", "window_index", "mesh_frequency_hz"]:
