@@ -28,9 +28,6 @@ from pathlib import Path
 
 import numpy as np
 import pyarrow.parquet as pq
-from sklearn.ensemble import RandomForestClassifier
-from sklearn.metrics import confusion_matrix, precision_recall_fscore_support
-from sklearn.model_selection import StratifiedGroupKFold
 
 # The features table's indicator columns (docs/datasets.md, "Feature columns"), less those that
 # describe the window or the operating point rather than the vibration: a classifier must not
@@ -93,6 +90,11 @@ def separability(x, labels, runs, names, test_folds=4, trees=300, seed=0):
         raise SeparabilityError(
             f"classes with fewer runs than --test-folds {test_folds}: {too_few} "
             "(every class needs runs in both the training and the test set)")
+    # Imported here: a dataset that cannot be used is refused without loading scikit-learn.
+    from sklearn.ensemble import RandomForestClassifier
+    from sklearn.metrics import confusion_matrix, precision_recall_fscore_support
+    from sklearn.model_selection import StratifiedGroupKFold
+
     splitter = StratifiedGroupKFold(n_splits=test_folds, shuffle=True, random_state=seed)
     matrix = np.zeros((len(classes), len(classes)), dtype=np.int64)
     true_all, predicted_all, fold_accuracy, importance = [], [], [], np.zeros(len(names))

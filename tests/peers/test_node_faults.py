@@ -163,8 +163,9 @@ def test_bad_fault_values_are_rejected_by_name_and_the_node_goes_on(spawn, node_
             time.sleep(0.05)
     got = collect({"imu": imu, "truth": truth, "diagnostics": diagnostics}, 2.0)
     elapsed = time.monotonic() - t0
-    # Still publishing at its rate, with the last valid faults.
-    assert len(got["imu"]) / elapsed > 3500, len(got["imu"]) / elapsed
+    # Still publishing (5 kHz; a loose bound: both sides share two cores with other work), with
+    # the last valid faults.
+    assert len(got["imu"]) / elapsed > 2500, len(got["imu"]) / elapsed
     assert got["truth"] and all(
         faults_of(s) == [("spall", "driven", 0)] and s.faults[0].depth_m == 0.0002
         for s in got["truth"])

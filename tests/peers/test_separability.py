@@ -49,7 +49,11 @@ groups:
 
 
 def binary():
-    path = Path(os.environ.get("GEARBOX_SIM_BIN", REPO / "target" / "debug" / "gearbox_sim"))
+    # The release build when there is one (tests/run_all.sh builds it for the node's tests):
+    # the dataset takes a few seconds instead of twenty.
+    release = REPO / "target" / "release" / "gearbox_sim"
+    default = release if release.exists() else REPO / "target" / "debug" / "gearbox_sim"
+    path = Path(os.environ.get("GEARBOX_SIM_BIN", default))
     if not path.exists():
         pytest.fail(f"{path} missing: run `cargo build --bins` first")
     return path
