@@ -3,9 +3,9 @@
 #
 # Six classes with the same number of runs each: healthy, root crack, spall, pitting, chip
 # (tooth breakage) and a missing tooth, all on tooth 0 of the driven gear, each with its
-# severity drawn per run within its band. The run's axes (and so the manifest's labels) say
-# which fault (the group label), which tooth (driven 0 throughout) and how severe (the axis
-# value of crack_depth_m, spall.depth_m, pitting.count, chip.length_m). Every class covers the
+# severity drawn per run within its band. The labels say which fault (the group label and
+# fault_kinds), which gear and tooth ({kind}_gear, {kind}_tooth) and how severe (crack_depth_m,
+# spall_depth_m, pitting_count, chip_length_m, ...; docs/datasets.md). Every class covers the
 # same operating points and draws the sensor part and noise seed, so that a classifier has to
 # learn the fault, not the operating point or the sensor.
 #
