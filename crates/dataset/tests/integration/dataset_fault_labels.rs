@@ -43,15 +43,19 @@ groups:
       missing_tooth.tooth: [2]
 ";
 
-fn runs() -> Vec<RunOutput> {
-    let spec = DatasetSpec::parse(SPEC).unwrap();
-    plan_runs(&spec)
-        .iter()
-        .map(|plan| {
-            let config = run_config(&spec, plan).unwrap();
-            simulate_run(&config, plan, spec.duration_s, false, None).unwrap()
-        })
-        .collect()
+/// The spec's runs, simulated once for both tests.
+fn runs() -> &'static [RunOutput] {
+    static RUNS: std::sync::OnceLock<Vec<RunOutput>> = std::sync::OnceLock::new();
+    RUNS.get_or_init(|| {
+        let spec = DatasetSpec::parse(SPEC).unwrap();
+        plan_runs(&spec)
+            .iter()
+            .map(|plan| {
+                let config = run_config(&spec, plan).unwrap();
+                simulate_run(&config, plan, spec.duration_s, false, None).unwrap()
+            })
+            .collect()
+    })
 }
 
 /// The one batch of a Parquet table written by the dataset writer.
@@ -134,7 +138,7 @@ fn labels_name_every_fault_its_gear_tooth_and_severity() {
 #[test]
 fn the_labels_and_features_tables_carry_the_fault_columns() {
     let runs = runs();
-    for run in &runs {
+    for run in runs {
         let labels = read(labels_parquet(run).unwrap());
         let features = read(features_parquet(run).unwrap());
         assert!(features.num_rows() > 0, "{}: no window", run.labels.label);
