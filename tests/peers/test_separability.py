@@ -9,13 +9,14 @@ docs/separability.md.
 """
 
 import json
-import os
 import subprocess
 import sys
 from pathlib import Path
 
 import pyarrow.parquet as pq
 import pytest
+
+from conftest import built
 
 REPO = Path(__file__).resolve().parents[2]
 SCRIPT = REPO / "scripts" / "separability.py"
@@ -49,14 +50,7 @@ groups:
 
 
 def binary():
-    # The release build when there is one (tests/run_all.sh builds it for the node's tests):
-    # the dataset takes a few seconds instead of twenty.
-    release = REPO / "target" / "release" / "gearbox_sim"
-    default = release if release.exists() else REPO / "target" / "debug" / "gearbox_sim"
-    path = Path(os.environ.get("GEARBOX_SIM_BIN", default))
-    if not path.exists():
-        pytest.fail(f"{path} missing: run `cargo build --bins` first")
-    return path
+    return built("gearbox_sim", "GEARBOX_SIM_BIN")
 
 
 @pytest.fixture(scope="module")
