@@ -3,6 +3,8 @@
 //! Contract (other tools parse it): CSV on stdout with a header row, or `--format json`;
 //! rows cover one revolution of the cracked gear from the instant its pair enters contact;
 //! cells of the cracked pair are empty (CSV) or null (JSON) while it is out of contact.
+//! An eccentricity does not change the stiffness: it adds a column with its transmission error
+//! `transmission_error_m` at each row's angle (and an `eccentricity` object in JSON).
 
 use std::io::Write;
 use std::path::PathBuf;
@@ -224,7 +226,36 @@ fn columns(report: &StiffnessReport) -> Vec<String> {
     for fault in &report.faults {
         names.extend(FAULT_COLUMNS.iter().map(|c| format!("{}_{c}", fault.kind)));
     }
+    if report.eccentric() {
+        names.push(TRANSMISSION_ERROR_COLUMN.to_owned());
+    }
     names
+}
+
+/// The column of the eccentricity's transmission error (only with an eccentricity).
+pub const TRANSMISSION_ERROR_COLUMN: &str = "transmission_error_m";
+
+impl StiffnessReport {
+    /// Whether an eccentricity is configured (it adds the transmission-error column).
+    pub fn eccentric(&self) -> bool {
+        !self.config.faults.eccentricity.is_zero()
+    }
+
+    /// The eccentricity's transmission error at a row (m): the row's angle is counted from the
+    /// reference pair's entry, the eccentricity's shaft angles from pair 0's.
+    fn transmission_error_m(
+        &self,
+        row: &gearbox_sim_core::physics::stiffness_table::StiffnessRow,
+    ) -> f64 {
+        let gears = &self.config.gears;
+        let (z1, z2) = (f64::from(gears.driver_teeth), f64::from(gears.driven_teeth));
+        let reference_rad = f64::from(self.table.reference_tooth.1) * std::f64::consts::TAU / z1;
+        self.config
+            .faults
+            .eccentricity
+            .at(reference_rad + row.driver_angle_deg.to_radians(), z1 / z2)
+            .error_m
+    }
 }
 
 /// The per-fault values of a row (pair in contact 0/1, pair k, Hertz k, the faulty tooth's
@@ -297,19 +328,24 @@ fn format_angle(deg: f64) -> String {
 /// Writes the report as CSV.
 pub fn write_csv(report: &StiffnessReport, out: &mut dyn Write) -> std::io::Result<()> {
     writeln!(out, "{}", columns(report).join(","))?;
+    let fault_cells = report.faults.len() * FAULT_COLUMNS.len();
     let driver = report.table.reference_tooth.0 == gearbox_sim_core::physics::GearSide::Driver;
     let mut line = String::new();
     for row in &report.table.rows {
         line.clear();
         let mut values = row_values(row, driver).to_vec();
         values.extend(fault_values(report, row));
+        if report.eccentric() {
+            values.push(Some(report.transmission_error_m(row)));
+        }
         for (i, value) in values.iter().enumerate() {
             if i > 0 {
                 line.push(',');
             }
+            let fault_column = i >= COLUMNS.len() && i < COLUMNS.len() + fault_cells;
             let count_column = i == 2
                 || i == 4
-                || (i >= COLUMNS.len() && (i - COLUMNS.len()).is_multiple_of(FAULT_COLUMNS.len()));
+                || (fault_column && (i - COLUMNS.len()).is_multiple_of(FAULT_COLUMNS.len()));
             match value {
                 Some(v) if count_column => line.push_str(&format!("{}", *v as u32)),
                 Some(v) if i == 0 => line.push_str(&format_angle(*v)),
@@ -324,6 +360,7 @@ pub fn write_csv(report: &StiffnessReport, out: &mut dyn Write) -> std::io::Resu
 
 /// Writes the report as JSON.
 pub fn write_json(report: &StiffnessReport, out: &mut dyn Write) -> std::io::Result<()> {
+    let fault_cells = report.faults.len() * FAULT_COLUMNS.len();
     let driver = report.table.reference_tooth.0 == gearbox_sim_core::physics::GearSide::Driver;
     let rows: Vec<serde_json::Value> = report
         .table
@@ -332,6 +369,9 @@ pub fn write_json(report: &StiffnessReport, out: &mut dyn Write) -> std::io::Res
         .map(|row| {
             let mut values = row_values(row, driver).to_vec();
             values.extend(fault_values(report, row));
+            if report.eccentric() {
+                values.push(Some(report.transmission_error_m(row)));
+            }
             let map: serde_json::Map<String, serde_json::Value> = columns(report)
                 .into_iter()
                 .zip(values)
@@ -339,6 +379,7 @@ pub fn write_json(report: &StiffnessReport, out: &mut dyn Write) -> std::io::Res
                 .map(|(i, (name, value))| {
                     let flag = i == 4
                         || (i >= COLUMNS.len()
+                            && i < COLUMNS.len() + fault_cells
                             && (i - COLUMNS.len()).is_multiple_of(FAULT_COLUMNS.len()));
                     let v = match value {
                         Some(v) if i == 2 => serde_json::Value::from(v as u32),
@@ -383,6 +424,17 @@ pub fn write_json(report: &StiffnessReport, out: &mut dyn Write) -> std::io::Res
                 })
             })
             .collect();
+    }
+    if report.eccentric() {
+        let e = &report.config.faults.eccentricity;
+        doc["eccentricity"] = serde_json::json!({
+            "driver_m": e.driver_m,
+            "driver_phase_rad": e.driver_phase_rad,
+            "driven_m": e.driven_m,
+            "driven_phase_rad": e.driven_phase_rad,
+            "changes_stiffness": false,
+            "note": "an eccentricity leaves the mesh stiffness unchanged; it adds the transmission error transmission_error_m along the line of action, and the dynamics the force k_mesh (delta + e) + c_mesh (delta' + e')",
+        });
     }
     serde_json::to_writer(&mut *out, &doc)?;
     writeln!(out)

@@ -1,10 +1,11 @@
 //! The faults beside the crack as parameters (`spall.*`, `pitting.*`, `chip.*`,
-//! `missing_tooth.*`): one of each kind, each on its own tooth of either gear; all of zero
-//! severity by default (docs/design/faults.md).
+//! `missing_tooth.*`): one of each kind, each on its own tooth of either gear; and the run-out
+//! of each gear (`eccentricity.*`, not a tooth fault); all of zero severity by default
+//! (docs/design/faults.md).
 
 use crate::physics::{
-    Chip, FaultKind, GearSide, PairGeometry, PhysicsError, Pitting, Spall, ToothFault,
-    tooth_fault::check_fault,
+    Chip, Eccentricity, FaultKind, GearSide, PairGeometry, PhysicsError, Pitting, Spall,
+    ToothFault, tooth_fault::check_fault,
 };
 
 /// A rectangular spall on the loaded flank.
@@ -133,6 +134,8 @@ pub struct FaultsConfig {
     pub chip: ChipConfig,
     /// `missing_tooth.*`.
     pub missing_tooth: MissingToothConfig,
+    /// `eccentricity.*`: the run-out of each gear (amplitude m, phase rad); zero is healthy.
+    pub eccentricity: Eccentricity,
 }
 
 impl FaultsConfig {
@@ -209,6 +212,11 @@ impl FaultsConfig {
         geometry: &PairGeometry,
         cracked: &[(GearSide, u32)],
     ) -> Result<(), (String, String)> {
+        let module_m = 2.0 * geometry.driver.pitch_radius_m / f64::from(geometry.driver.teeth);
+        self.eccentricity.validate(module_m).map_err(|e| match e {
+            PhysicsError::OutOfRange { field, .. } => (field.to_owned(), e.to_string()),
+            other => ("eccentricity".to_owned(), other.to_string()),
+        })?;
         if self.missing_tooth.tooth < -1 {
             return Err((
                 "missing_tooth.tooth".into(),

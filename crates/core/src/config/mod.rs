@@ -249,7 +249,8 @@ pub struct GearboxConfig {
     pub material: MaterialParams,
     /// Crack(s) (`crack_depth_m`, `crack_angle_deg`, `crack.*`).
     pub crack: CrackConfig,
-    /// Faults beside the crack (`spall.*`, `pitting.*`, `chip.*`, `missing_tooth.*`).
+    /// Faults beside the crack (`spall.*`, `pitting.*`, `chip.*`, `missing_tooth.*`,
+    /// `eccentricity.*`).
     pub faults: FaultsConfig,
     /// Operating point (`load_torque_nm`, `driver_speed_rpm`).
     pub operating: OperatingPoint,
@@ -879,6 +880,30 @@ pub static PARAMETERS: &[ParamSpec] = &[
             Ok(())
         },
     },
+    double_param!(
+        "eccentricity.driver_m",
+        faults.eccentricity.driver_m,
+        StartupOnly,
+        "Run-out (eccentricity) of the driver, m: transmission error e_p sin(theta_p + phase) along the line of action; 0 is healthy, below a tenth of the module (default: 0.0)"
+    ),
+    double_param!(
+        "eccentricity.driver_phase_rad",
+        faults.eccentricity.driver_phase_rad,
+        StartupOnly,
+        "Phase of the driver's run-out, rad (theta_p = 0 when driver tooth 0 enters contact) (default: 0.0)"
+    ),
+    double_param!(
+        "eccentricity.driven_m",
+        faults.eccentricity.driven_m,
+        StartupOnly,
+        "Run-out (eccentricity) of the driven gear, m: e_g sin(theta_g + phase); 0 is healthy, below a tenth of the module (default: 0.0)"
+    ),
+    double_param!(
+        "eccentricity.driven_phase_rad",
+        faults.eccentricity.driven_phase_rad,
+        StartupOnly,
+        "Phase of the driven gear's run-out, rad (theta_g = 0 when driven tooth 0 enters contact) (default: 0.0)"
+    ),
     count_param!(
         "gear.driver_teeth",
         gears.driver_teeth,
@@ -1554,6 +1579,7 @@ impl GearboxConfig {
             &self.dynamics,
         )?;
         model.set_faults(&self.faults.to_faults())?;
+        model.set_eccentricity(self.faults.eccentricity)?;
         DynamicsSimulator::new(model, self.simulation.clone(), schedule, shape)
     }
 

@@ -7,7 +7,8 @@
 //! [`ONE_SIDED_OFFSET_S`] inside the smooth piece (an absolute offset: a relative one would drop
 //! below the ~1e-15 s rounding of the jump times). Within a sample the driver speed varies
 //! linearly from `speed_start_rad_s` to `speed_end_rad_s` and the torque forcing is constant, so
-//! the inputs change only at sample boundaries.
+//! the inputs change only at sample boundaries. The eccentricity's force is evaluated at each
+//! stage instant from the phase and speed there.
 
 use super::lumped_model::{LumpedModel, MeshCoefficients};
 
@@ -44,6 +45,12 @@ impl SampleSpan {
     #[inline]
     fn acceleration_rad_s2(&self) -> f64 {
         (self.speed_end_rad_s - self.speed_start_rad_s) / self.duration_s
+    }
+
+    /// Driver speed at local time `tau_s` (rad/s).
+    #[inline]
+    pub fn speed_at(&self, tau_s: f64) -> f64 {
+        self.speed_start_rad_s + self.acceleration_rad_s2() * tau_s
     }
 
     /// Mesh phase at local time `tau_s`.
@@ -114,6 +121,7 @@ impl Scratch {
 }
 
 /// Coefficients of the three RK4 stage instants of one step.
+#[derive(Clone, Copy)]
 struct StepCoefficients {
     length_s: f64,
     start: MeshCoefficients,
@@ -202,11 +210,27 @@ impl SplitStepRk4 {
         end: Node,
     ) -> StepCoefficients {
         let offset = |jump: bool| if jump { ONE_SIDED_OFFSET_S } else { 0.0 };
+        let at =
+            |tau_s: f64| model.coefficients_at_speed(span.phase_at(tau_s), span.speed_at(tau_s));
         StepCoefficients {
             length_s: end.tau_s - start.tau_s,
-            start: model.coefficients_at(span.phase_at(start.tau_s + offset(start.jump))),
-            middle: model.coefficients_at(span.phase_at(0.5 * (start.tau_s + end.tau_s))),
-            end: model.coefficients_at(span.phase_at(end.tau_s - offset(end.jump))),
+            start: at(start.tau_s + offset(start.jump)),
+            middle: at(0.5 * (start.tau_s + end.tau_s)),
+            end: at(end.tau_s - offset(end.jump)),
+        }
+    }
+
+    /// `c` without the eccentricity's force (the homogeneous part of the model).
+    fn without_transmission_error(c: &StepCoefficients) -> StepCoefficients {
+        let free = |m: MeshCoefficients| MeshCoefficients {
+            transmission_error_force_n: 0.0,
+            ..m
+        };
+        StepCoefficients {
+            length_s: c.length_s,
+            start: free(c.start),
+            middle: free(c.middle),
+            end: free(c.end),
         }
     }
 
@@ -261,7 +285,7 @@ impl SplitStepRk4 {
         } else {
             0.0
         };
-        model.coefficients_at(span.phase_at(offset))
+        model.coefficients_at_speed(span.phase_at(offset), span.speed_at(offset))
     }
 
     /// Advances `state` over `span` with constant torque forcing `forcing_mps2` of `u''`.
@@ -287,15 +311,17 @@ impl SplitStepRk4 {
     }
 
     /// Applies the same steps as [`Self::advance`] to several columns at once, each with its own
-    /// forcing (used to build transition maps: the identity columns with forcing 0 and one
-    /// column with forcing 1). Returns the start coefficients and whether any stage saw a pair
-    /// with a cracked tooth.
+    /// torque forcing and with or without the eccentricity's force (used to build transition
+    /// maps: the identity columns with neither, one column with forcing 1, and with an
+    /// eccentricity one zero column with its force alone). Returns the start coefficients and
+    /// whether any stage saw a pair with a cracked tooth.
     pub fn advance_columns(
         &mut self,
         model: &LumpedModel,
         span: &SampleSpan,
         columns: &mut [Vec<f64>],
         forcings_mps2: &[f64],
+        transmission_error: &[bool],
     ) -> (MeshCoefficients, bool) {
         self.plan(model, span);
         self.scratch.fit(model.state_len());
@@ -310,8 +336,14 @@ impl SplitStepRk4 {
             if first.is_none() {
                 first = Some(c.start);
             }
-            for (column, &forcing) in columns.iter_mut().zip(forcings_mps2) {
-                Self::rk4_step(model, &c, column, forcing, &mut self.scratch);
+            let free = Self::without_transmission_error(&c);
+            for ((column, &forcing), &error) in columns
+                .iter_mut()
+                .zip(forcings_mps2)
+                .zip(transmission_error)
+            {
+                let c = if error { &c } else { &free };
+                Self::rk4_step(model, c, column, forcing, &mut self.scratch);
             }
         }
         (first.expect("a span has at least one step"), cracked)

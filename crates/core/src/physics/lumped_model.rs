@@ -7,8 +7,9 @@
 //! `[x_p, y_p, x_g, y_g, u, x_p', y_p', x_g', y_g', u']` (metres and metres per second;
 //! `p` = driver, `g` = driven; y along the line of action, x along the sliding direction).
 //!
-//! Mesh deflection `delta = y_p - y_g + u`, mesh force `F = k_m delta + c_m delta'` (positive in
-//! compression, no contact loss), and
+//! Mesh deflection `delta = y_p - y_g + u`, mesh force `F = k_m (delta + e) + c_m (delta' + e')`
+//! (positive in compression, no contact loss; `e` the transmission error of the gears'
+//! eccentricity, [`super::eccentricity`], zero by default), and
 //!
 //! ```text
 //! m_p x_p'' + c_b x_p' + k_b x_p = -mu F Z          m_g x_g'' + c_b x_g' + k_b x_g = +mu F Z
@@ -19,16 +20,18 @@
 //!
 //! At a given mesh phase the model is linear in the state: `z' = A z + b`, where `A` depends on
 //! the mesh phase only through [`MeshCoefficients`] and `b` is the torque forcing, which is
-//! proportional to the load torque `T_g` (the driver torque is `T_p = ratio T_g`).
+//! proportional to the load torque `T_g` (the driver torque is `T_p = ratio T_g`), plus the
+//! eccentricity's force `k_m e + c_m e'` (a known function of the shaft angles and speed).
 
 use super::PhysicsError;
 use super::analog_filter::FilterDesign;
 use super::compliance::GaussRule;
 use super::compliance::Quadrature;
 use super::dynamics_params::{DriverTorqueMode, DynamicsParams, FrictionModel};
+use super::eccentricity::Eccentricity;
 use super::housing::SensorLocation;
 use super::involute::{PairGeometry, tooth_of_pair};
-use super::mesh_stiffness::MeshStiffness;
+use super::mesh_stiffness::{MeshStiffness, lcm};
 use super::params::{GearPairParams, GearSide, MaterialParams, ToothCrack};
 use super::tooth_fault::ToothFault;
 
@@ -442,6 +445,10 @@ pub struct MeshCoefficients {
     pub pairs_in_contact: u8,
     /// Pair indices in contact (entry 0 the newest), in the frame of the mesh-phase argument.
     pub pair_index: [i64; 2],
+    /// Transmission error `e` of the eccentricity at this instant (m; 0 without one).
+    pub transmission_error_m: f64,
+    /// The mesh force it adds, `k_m e + c_m e'` (N; 0 without one).
+    pub transmission_error_force_n: f64,
 }
 
 /// Which part of a mesh cycle the coefficients jump at, as fractions of one mesh cycle.
@@ -485,6 +492,11 @@ pub struct LumpedModel {
     /// 1/m_p, 1/m_g (1/kg): precomputed, the derivative is on the hot path.
     inverse_mass_per_kg: [f64; 2],
     layout: Layout,
+    eccentricity: Eccentricity,
+    /// z1 / z2: driven angle per driver angle.
+    gear_ratio: f64,
+    /// The module (m), for the eccentricity's bound.
+    module_m: f64,
 }
 
 impl LumpedModel {
@@ -542,6 +554,9 @@ impl LumpedModel {
             inverse_mass_per_kg: [1.0 / dynamics.driver_mass_kg, 1.0 / dynamics.driven_mass_kg],
             layout: Layout::new(dynamics),
             params: dynamics.clone(),
+            eccentricity: Eccentricity::default(),
+            gear_ratio: f64::from(g.driver.teeth) / f64::from(g.driven.teeth),
+            module_m: 2.0 * g.driver.pitch_radius_m / f64::from(g.driver.teeth),
             mesh,
         };
         model.refresh_jumps();
@@ -565,6 +580,20 @@ impl LumpedModel {
         self.refresh_jumps();
         self.refresh_means();
         Ok(())
+    }
+
+    /// Sets the gears' eccentricity (zero amplitudes are exactly healthy). A non-zero one makes
+    /// the period whole revolutions of both gears (lcm(z1, z2) mesh cycles). On error nothing
+    /// changes.
+    pub fn set_eccentricity(&mut self, eccentricity: Eccentricity) -> Result<(), PhysicsError> {
+        eccentricity.validate(self.module_m)?;
+        self.eccentricity = eccentricity;
+        Ok(())
+    }
+
+    /// The gears' eccentricity.
+    pub fn eccentricity(&self) -> &Eccentricity {
+        &self.eccentricity
     }
 
     fn refresh_jumps(&mut self) {
@@ -664,8 +693,17 @@ impl LumpedModel {
     }
 
     /// The coefficients at mesh phase `phase_rad`: the driver angle since the reference (cracked)
-    /// tooth's pair entered contact. Right-hand limits at the jumps.
+    /// tooth's pair entered contact. Right-hand limits at the jumps. The gears are taken at rest
+    /// for the eccentricity's damper term (`c_m e'`): the integrators use
+    /// [`Self::coefficients_at_speed`].
     pub fn coefficients_at(&self, phase_rad: f64) -> MeshCoefficients {
+        self.coefficients_at_speed(phase_rad, 0.0)
+    }
+
+    /// [`Self::coefficients_at`] with the driver turning at `speed_rad_s` (which only the
+    /// eccentricity's rate `e' = de/dtheta_p speed` needs).
+    #[inline]
+    pub fn coefficients_at_speed(&self, phase_rad: f64, speed_rad_s: f64) -> MeshCoefficients {
         let contact = self.mesh.contact_at(self.reference_angle_rad + phase_rad);
         let (z, xp, xg) = self.friction_of(&contact);
         let p = &self.params;
@@ -673,9 +711,21 @@ impl LumpedModel {
         let (rp, rg) = (self.driver_base_radius_m, self.driven_base_radius_m);
         let (ip, ig) = (p.driver_inertia_kg_m2, p.driven_inertia_kg_m2);
         let k = contact.stiffness_n_per_m;
+        let damping = self.damping_factor * k.sqrt();
+        let (error_m, error_force_n) = if self.eccentricity.is_zero() {
+            (0.0, 0.0)
+        } else {
+            let e = self
+                .eccentricity
+                .at(self.reference_angle_rad + phase_rad, self.gear_ratio);
+            (
+                e.error_m,
+                k * e.error_m + damping * e.slope_m_per_rad * speed_rad_s,
+            )
+        };
         MeshCoefficients {
             stiffness_n_per_m: k,
-            damping_n_s_per_m: self.damping_factor * k.sqrt(),
+            damping_n_s_per_m: damping,
             force_gain_per_kg: [
                 -mu * z / p.driver_mass_kg,
                 -1.0 / p.driver_mass_kg,
@@ -688,6 +738,8 @@ impl LumpedModel {
                 contact.pair_index[0] - self.mesh.reference_pair_index(),
                 contact.pair_index[1] - self.mesh.reference_pair_index(),
             ],
+            transmission_error_m: error_m,
+            transmission_error_force_n: error_force_n,
         }
     }
 
@@ -701,8 +753,7 @@ impl LumpedModel {
         forcing_mps2: f64,
         out: &mut [f64],
     ) {
-        let force = c.stiffness_n_per_m * mesh_deflection_m(z)
-            + c.damping_n_s_per_m * mesh_deflection_rate_mps(z);
+        let force = Self::mesh_force_n(c, z);
         let p = &self.params;
         let kb = p.bearing_stiffness_n_per_m;
         let cb = p.bearing_damping_n_s_per_m;
@@ -781,11 +832,32 @@ impl LumpedModel {
         ]
     }
 
-    /// Mesh force `F = k_m delta + c_m delta'` (N).
-    #[inline]
+    /// Mesh force `F = k_m (delta + e) + c_m (delta' + e')` (N).
+    #[inline(always)]
     pub fn mesh_force_n(c: &MeshCoefficients, z: &[f64]) -> f64 {
-        c.stiffness_n_per_m * mesh_deflection_m(z)
-            + c.damping_n_s_per_m * mesh_deflection_rate_mps(z)
+        let force = c.stiffness_n_per_m * mesh_deflection_m(z)
+            + c.damping_n_s_per_m * mesh_deflection_rate_mps(z);
+        // Added only when present, so that the healthy engine's arithmetic is unchanged.
+        if c.transmission_error_force_n != 0.0 {
+            force + c.transmission_error_force_n
+        } else {
+            force
+        }
+    }
+
+    /// [`Self::static_state`] at mesh phase `phase_rad` and driver speed `speed_rad_s`: with an
+    /// eccentricity the relative rotation also takes up the transmission error (`u -= e`,
+    /// `u' -= e'`), so that the run starts without a jolt of `k_m e`.
+    pub fn static_state_at(&self, load_torque_nm: f64, phase_rad: f64, speed_rad_s: f64) -> State {
+        let mut z = self.static_state(load_torque_nm);
+        if !self.eccentricity.is_zero() {
+            let e = self
+                .eccentricity
+                .at(self.reference_angle_rad + phase_rad, self.gear_ratio);
+            z[RELATIVE_ROTATION] -= e.error_m;
+            z[RELATIVE_ROTATION + VELOCITY] -= e.slope_m_per_rad * speed_rad_s;
+        }
+        z
     }
 
     /// The constant part of `u''` per newton metre of load torque:
@@ -869,9 +941,16 @@ impl LumpedModel {
         self.mesh_angle_rad
     }
 
-    /// Mesh cycles after which the coefficients repeat (one revolution of the cracked gear).
+    /// Mesh cycles after which the coefficients repeat: one revolution of the cracked gear,
+    /// or the faults' common period; with an eccentricity, whole revolutions of both gears.
     pub fn period_mesh_cycles(&self) -> u64 {
-        self.mesh.period_mesh_cycles()
+        let period = self.mesh.period_mesh_cycles();
+        if self.eccentricity.is_zero() {
+            period
+        } else {
+            let (z1, z2) = self.teeth();
+            lcm(period, lcm(u64::from(z1), u64::from(z2)))
+        }
     }
 
     /// Driver angle of one period (rad).

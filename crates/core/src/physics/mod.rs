@@ -7,6 +7,7 @@
 pub mod analog_filter;
 pub mod compliance;
 pub mod dynamics_params;
+pub mod eccentricity;
 pub mod housing;
 pub mod inputs;
 pub mod integrator;
@@ -22,6 +23,7 @@ pub mod transition;
 pub use analog_filter::{MAX_SENSOR_FILTERS, SensorFilterParams, quintic_hermite};
 pub use compliance::Quadrature;
 pub use dynamics_params::{DriverTorqueMode, DynamicsParams, FrictionModel};
+pub use eccentricity::{Eccentricity, TransmissionError};
 pub use housing::{BandLimitParams, HousingMode, HousingParams, SensorLocation};
 pub use inputs::{
     CRACK_DEPTH_M, DRIVER_SPEED_RPM, InputRange, InputSchedule, LOAD_TORQUE_NM, Profile,

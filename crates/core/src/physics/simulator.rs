@@ -172,6 +172,9 @@ pub struct DynamicsSample {
     pub mesh_force_n: f64,
     /// Mesh stiffness k_m (N/m).
     pub mesh_stiffness_n_per_m: f64,
+    /// Transmission error of the gears' eccentricity along the line of action, m (0 without
+    /// one; the mesh force is `k_m (delta + e) + c_m (delta' + e')`).
+    pub transmission_error_m: f64,
     /// Nominal (tachometer) driver angle, unwrapped, from the cracked pair's entry (rad).
     pub driver_angle_rad: f64,
     /// Nominal driven angle, `driver_angle_rad z1 / z2` (rad).
@@ -374,7 +377,7 @@ impl DynamicsSimulator {
         let period = model.period_angle_rad();
         let phase = (speed * (t_start - settings.mesh_phase_s)).rem_euclid(period);
         let periods = ((speed * (t_start - settings.mesh_phase_s)) / period).floor() as i64;
-        let state = model.static_state(load);
+        let state = model.static_state_at(load, phase, speed);
         let mut sim = Self {
             integrator: SplitStepRk4::new(settings.oversampling),
             table: None,
@@ -692,6 +695,7 @@ impl DynamicsSimulator {
             mesh_deflection_m: mesh_deflection_m(z),
             mesh_force_n: LumpedModel::mesh_force_n(c, z),
             mesh_stiffness_n_per_m: c.stiffness_n_per_m,
+            transmission_error_m: c.transmission_error_m,
             driver_angle_rad: driver_angle,
             driven_angle_rad: driver_angle * self.gear_ratio,
             driver_speed_rad_s: self.speed_rad_s,

@@ -1,10 +1,13 @@
-//! The fast mode: per-sample transition maps `z_{n+1} = Phi_n z_n + g_n f` (f = torque forcing).
+//! The fast mode: per-sample transition maps `z_{n+1} = Phi_n z_n + g_n f + h_n` (f = torque
+//! forcing, `h_n` the response to the eccentricity's force, when there is one).
 //!
 //! At constant speed the model is linear in its state with coefficients that repeat every
 //! period (one revolution of the cracked gear). When a period holds a whole number `N` of
 //! output samples, the maps of the `N` samples are built once by applying the very same
 //! split-step RK4 ([`SplitStepRk4`]) to the identity matrix (giving `Phi_n`) and to a zero state
-//! with unit forcing (giving `g_n`). The fast mode therefore reproduces the reference RK4 to
+//! with unit forcing (giving `g_n`) and, with an eccentricity, to a zero state with its force
+//! alone (giving `h_n`; the force is periodic in both shaft angles, and the period then spans
+//! whole revolutions of both gears). The fast mode therefore reproduces the reference RK4 to
 //! rounding, and each sample costs one 10 x 10 matrix-vector product. A crack change only
 //! rebuilds the maps of the samples during which a cracked tooth is in contact.
 
@@ -22,6 +25,9 @@ pub struct SampleMap {
     pub mech_columns: Vec<f64>,
     /// `g_n`: the state change per unit torque forcing of `u''` (s^2), length `n`.
     pub forcing_response: Vec<f64>,
+    /// `h_n`: the state change the eccentricity's force makes from a zero state, length `n`
+    /// (`None` without an eccentricity).
+    pub transmission_error_response: Option<Vec<f64>>,
     /// Which of the table's tail maps applies.
     pub tail_map: usize,
     /// Coefficients at the sample instant (right-hand limit), for the outputs.
@@ -122,7 +128,8 @@ impl TransitionTable {
             column[m + j] = 1.0;
         }
         let forcings = vec![0.0; n - m];
-        integrator.advance_columns(model, &span, &mut columns, &forcings);
+        let errors = vec![false; n - m];
+        integrator.advance_columns(model, &span, &mut columns, &forcings, &errors);
         let mut map = Vec::new();
         for &(start, len) in &self.blocks {
             for j in 0..len {
@@ -146,14 +153,21 @@ impl TransitionTable {
     ) -> SampleMap {
         let span = self.span_of(index);
         let (n, m) = (self.state_len, self.mech_len);
-        let mut columns = vec![vec![0.0; n]; m + 1];
+        let eccentric = !model.eccentricity().is_zero();
+        let extra = 1 + usize::from(eccentric);
+        let mut columns = vec![vec![0.0; n]; m + extra];
         for (i, column) in columns.iter_mut().take(m).enumerate() {
             column[i] = 1.0;
         }
-        let mut forcings = vec![0.0; m + 1];
+        let mut forcings = vec![0.0; m + extra];
         forcings[m] = 1.0;
+        let mut errors = vec![false; m + extra];
+        if eccentric {
+            errors[m + 1] = true;
+        }
         let (coefficients, touches_crack) =
-            integrator.advance_columns(model, &span, &mut columns, &forcings);
+            integrator.advance_columns(model, &span, &mut columns, &forcings, &errors);
+        let transmission_error_response = eccentric.then(|| columns.pop().expect("the h column"));
         let forcing_response = columns.pop().expect("the forcing column");
         let mech_columns = columns.concat();
         let cracked_in_contact = (0..coefficients.pairs_in_contact as usize)
@@ -161,6 +175,7 @@ impl TransitionTable {
         SampleMap {
             mech_columns,
             forcing_response,
+            transmission_error_response,
             tail_map,
             coefficients,
             touches_crack,
@@ -227,11 +242,11 @@ impl TransitionTable {
 
     /// Bytes held by the maps (memory use).
     pub fn memory_bytes(&self) -> usize {
-        let per_map = (self
-            .maps
-            .first()
-            .map_or(0, |m| m.mech_columns.len() + m.forcing_response.len()))
-            * 8
+        let per_map = (self.maps.first().map_or(0, |m| {
+            m.mech_columns.len()
+                + m.forcing_response.len()
+                + m.transmission_error_response.as_ref().map_or(0, Vec::len)
+        })) * 8
             + std::mem::size_of::<SampleMap>();
         self.maps.len() * per_map + self.tail_maps.iter().map(|t| t.len() * 8).sum::<usize>()
     }
@@ -241,13 +256,19 @@ impl TransitionTable {
         self.maps.iter().filter(|m| m.touches_crack).count()
     }
 
-    /// `z <- Phi_index z + g_index forcing`, with `next` a scratch of the state's length.
+    /// `z <- Phi_index z + g_index forcing (+ h_index)`, with `next` a scratch of the state's
+    /// length.
     #[inline(always)]
     pub fn step(&self, index: usize, state: &mut [f64], forcing_mps2: f64, next: &mut [f64]) {
         let map = &self.maps[index];
         let n = self.state_len;
         for (o, g) in next.iter_mut().zip(&map.forcing_response) {
             *o = g * forcing_mps2;
+        }
+        if let Some(h) = &map.transmission_error_response {
+            for (o, h) in next.iter_mut().zip(h) {
+                *o += h;
+            }
         }
         for (column, &x) in map.mech_columns.chunks_exact(n).zip(state.iter()) {
             for (o, a) in next.iter_mut().zip(column) {

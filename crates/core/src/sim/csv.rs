@@ -670,6 +670,7 @@ mod tests {
             mesh_deflection_m: v(),
             mesh_force_n: v(),
             mesh_stiffness_n_per_m: v(),
+            transmission_error_m: 0.0,
             driver_angle_rad: v(),
             driven_angle_rad: v(),
             driver_speed_rad_s: v(),

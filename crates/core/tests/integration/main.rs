@@ -3,6 +3,7 @@
 
 mod dynamics_accuracy;
 mod dynamics_common;
+mod dynamics_eccentricity;
 mod dynamics_faults;
 mod dynamics_housing;
 mod dynamics_inputs;
