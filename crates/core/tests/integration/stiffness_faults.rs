@@ -420,3 +420,96 @@ fn bad_faults_are_named() {
     assert!(e.set_faults(&[chip(10e-3, 1e-3)]).is_err());
     assert_eq!(e.faults().count(), 1);
 }
+
+/// Where in the mesh cycle each fault on driven tooth 0 changes the mesh stiffness, over one
+/// revolution of the driven gear (contact_at, both pairs): only while tooth 0's pair is in
+/// contact (driver angle [0, eps) mesh cycles from its entry), from its entry at the driven tip
+/// down to where the contact passes below the fault's lowest point on the flank (the sections
+/// between the load and the root carry the damage: Chaari et al. 2008), and in the single or
+/// double contact region that position predicts: a tip chip while two pairs share the load
+/// (approach, [0, eps - 1)), a spall at the pitch circle with its largest loss in single contact
+/// (the pitch point lies in [eps - 1, 1)), a missing tooth with no stiffness over pair 0's single
+/// contact.
+#[test]
+fn faults_act_where_in_the_mesh_cycle_their_position_predicts() {
+    let healthy = engine(&[]);
+    let g = healthy.geometry().clone();
+    let cycle = g.mesh_angle_rad();
+    let eps = g.contact_ratio;
+    let r_b2 = g.driven.base_radius_m;
+    // Driver angle since pair 0's entry at which the contact is at driven flank radius r.
+    let phase_at_radius = |r: f64| {
+        let s = g.line_of_action_m - (r * r - r_b2 * r_b2).sqrt();
+        (s - g.contact_start_m) / g.driver.base_radius_m
+    };
+    let arc_radius = |s: f64| (r_b2 * r_b2 + 2.0 * r_b2 * s).sqrt();
+    let pitch_arc = (g.driven.pitch_radius_m.powi(2) - r_b2 * r_b2) / (2.0 * r_b2);
+    let spall_inner = arc_radius(pitch_arc - 0.5e-3);
+    let chip_start = g.driven.tip_radius_m - 1.0e-3;
+    let cases: Vec<(&str, ToothFault, f64)> = vec![
+        ("spall", spall(0.2e-3, 10e-3), phase_at_radius(spall_inner)),
+        ("chip", chip(1.0e-3, 20e-3), phase_at_radius(chip_start)),
+        ("missing", missing(GearSide::Driven, 0), eps * cycle),
+    ];
+    let steps = 25 * 400;
+    let step = 25.0 * cycle / steps as f64;
+    for (name, fault, predicted_end) in cases {
+        let faulty = engine(&[fault]);
+        let mut changed = Vec::new();
+        for i in 0..steps {
+            let theta = (i as f64 + 0.5) * step;
+            let (a, b) = (faulty.contact_at(theta), healthy.contact_at(theta));
+            let pair0 = (0..a.count).any(|p| a.pair_index[p].rem_euclid(25) == 0);
+            let loss = 1.0 - a.stiffness_n_per_m / b.stiffness_n_per_m;
+            if !pair0 {
+                assert_eq!(
+                    a.stiffness_n_per_m, b.stiffness_n_per_m,
+                    "{name} at {theta}"
+                );
+            } else if loss.abs() > 1e-10 {
+                changed.push((theta, loss, a.count));
+            }
+        }
+        let first = changed.first().expect("a change").0;
+        let last = changed.last().expect("a change").0;
+        eprintln!(
+            "{name}: changes over [{:.3}, {:.3}] mesh cycles after pair 0's entry, predicted [0, {:.3}]",
+            first / cycle,
+            last / cycle,
+            predicted_end / cycle
+        );
+        assert!(first < step, "{name} starts at {first}");
+        assert!(
+            (last - predicted_end).abs() < 2.0 * step,
+            "{name} ends at {last}"
+        );
+        match name {
+            "chip" => {
+                assert!(predicted_end < (eps - 1.0) * cycle);
+                assert!(
+                    changed.iter().all(|c| c.2 == 2),
+                    "chip outside double contact"
+                );
+            }
+            "spall" => {
+                let pitch = g.pitch_point_phase();
+                assert!(
+                    pitch > eps - 1.0 && pitch < 1.0,
+                    "pitch point phase {pitch}"
+                );
+                let worst = changed.iter().max_by(|a, b| a.1.total_cmp(&b.1)).unwrap();
+                assert_eq!(
+                    worst.2, 1,
+                    "the spall's largest loss is not in single contact"
+                );
+            }
+            _ => {
+                // No pair carries load over pair 0's single contact, [eps - 1, 1) cycles.
+                for c in &changed {
+                    let single = c.0 > (eps - 1.0) * cycle && c.0 < cycle;
+                    assert_eq!(c.1 == 1.0, single, "missing tooth at {}", c.0 / cycle);
+                }
+            }
+        }
+    }
+}
