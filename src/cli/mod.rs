@@ -6,6 +6,7 @@ pub mod bench;
 mod bench_stages;
 pub mod dataset;
 pub mod error;
+pub mod fault_figures;
 pub mod features;
 pub mod node;
 pub mod reproduce;
@@ -56,6 +57,9 @@ pub enum Command {
     Bench(bench::BenchArgs),
     /// Regenerate the seed paper's Figures 7-14 and check its claims (PNG, SVG, CSV, JSON).
     Reproduce(reproduce::ReproduceArgs),
+    /// Draw one figure per fault type: stiffness over a revolution and housing spectrum vs
+    /// healthy (PNG, SVG, CSV, JSON).
+    FaultFigures(fault_figures::FaultFiguresArgs),
     /// Generate a labelled dataset (Parquet tables and a manifest) from a sweep spec.
     Dataset(dataset::DatasetArgs),
     /// Work on rosbags (repair a bag whose writer was killed).
@@ -77,6 +81,7 @@ pub fn run(cli: &Cli, ros: &RosArgs, out: &mut dyn Write) -> Result<(), CliError
         Some(Command::Simulate(args)) => simulate::run(args, out)?,
         Some(Command::Reproduce(args)) => reproduce::run(args, out)?,
         Some(Command::Bench(args)) => bench::run(args, out)?,
+        Some(Command::FaultFigures(args)) => fault_figures::run(args, out)?,
         Some(Command::Dataset(args)) => dataset::run(args, out)?,
         Some(Command::Bag(args)) => bag::run(args, out)?,
         Some(Command::Scenario(args)) => scenario::run(args, ros, out)?,

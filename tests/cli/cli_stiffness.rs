@@ -328,3 +328,65 @@ fn faults_add_their_breakdown() {
         assert!(stderr(&out).contains(named), "{full:?}: {}", stderr(&out));
     }
 }
+
+/// An eccentricity leaves the stiffness as it is and adds its transmission error (one sine per
+/// revolution of the driven gear: the table spans one, 300 deg of driver angle); bad values
+/// name the parameter.
+#[test]
+fn eccentricity_adds_its_transmission_error_not_a_stiffness_change() {
+    let plain = run(&["stiffness"]);
+    let out = run(&[
+        "stiffness",
+        "--set",
+        "eccentricity.driven_m=2e-5",
+        "--set",
+        "eccentricity.driven_phase_rad=0.5",
+    ]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    let text = stdout(&out);
+    let mut lines = text.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    assert_eq!(*header.last().unwrap(), "transmission_error_m");
+    let rows: Vec<Vec<&str>> = lines.map(|l| l.split(',').collect()).collect();
+    let plain_text = stdout(&plain);
+    for (row, plain_row) in rows.iter().zip(plain_text.lines().skip(1)) {
+        // Every stiffness cell is the healthy run's.
+        assert_eq!(row[..row.len() - 1].join(","), plain_row);
+    }
+    let error: Vec<f64> = rows
+        .iter()
+        .map(|r| r.last().unwrap().parse().unwrap())
+        .collect();
+    assert!(
+        (error[0] - 2e-5 * 0.5f64.sin()).abs() < 1e-15,
+        "{}",
+        error[0]
+    );
+    let peak = error.iter().copied().fold(0.0, f64::max);
+    assert!((peak - 2e-5).abs() < 1e-9, "{peak}");
+
+    let json = run(&[
+        "stiffness",
+        "--format",
+        "json",
+        "--set",
+        "eccentricity.driver_m=1e-5",
+    ]);
+    let doc: serde_json::Value = serde_json::from_str(&stdout(&json)).unwrap();
+    assert_eq!(doc["eccentricity"]["changes_stiffness"], false);
+    assert_eq!(doc["eccentricity"]["driver_m"], 1e-5);
+    assert!(doc["rows"][0].get("transmission_error_m").is_some());
+
+    for (value, named) in [
+        ("eccentricity.driven_m=-1e-6", "eccentricity.driven_m"),
+        ("eccentricity.driver_m=0.0005", "eccentricity.driver_m"),
+        (
+            "eccentricity.driver_phase_rad=.nan",
+            "eccentricity.driver_phase_rad",
+        ),
+    ] {
+        let out = run(&["stiffness", "--set", value]);
+        assert_eq!(out.status.code(), Some(2), "{value}");
+        assert!(stderr(&out).contains(named), "{value}: {}", stderr(&out));
+    }
+}

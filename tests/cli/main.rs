@@ -2,6 +2,7 @@
 //! module; their docs say what each checks and against which source).
 
 mod cli_bag;
+mod cli_fault_figures;
 mod cli_features;
 mod cli_reproduce;
 mod cli_scenario;

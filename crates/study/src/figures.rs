@@ -61,7 +61,7 @@ pub struct Column {
 }
 
 impl Column {
-    fn new(name: impl Into<String>, format: CellFormat, values: Vec<f64>) -> Self {
+    pub(crate) fn new(name: impl Into<String>, format: CellFormat, values: Vec<f64>) -> Self {
         Self {
             name: name.into(),
             format,

@@ -3,6 +3,7 @@
 //! it into figures as data (charts and tables), [`plot`] draws charts as PNG or SVG.
 
 pub mod claims;
+pub mod faults;
 pub mod figures;
 pub mod housing;
 pub mod plot;
