@@ -2,8 +2,8 @@
 # SI units (REP-103); a field a kind has no use for is 0. Zero severity is healthy and is not
 # listed.
 
-# Kind: "crack", "spall", "pitting", "chip" or "missing_tooth" (docs/model.md); a fault of a
-# whole gear (e.g. "eccentricity") has tooth = -1.
+# Kind: "crack", "spall", "pitting", "chip", "missing_tooth" or "eccentricity" (docs/model.md);
+# the eccentricity, a fault of a whole gear, has tooth = -1.
 string kind
 # Gear that carries it: "driver" or "driven".
 string gear

@@ -253,7 +253,10 @@ pub fn simulate_run(
         crack_angle_deg: config.crack.angle_deg,
         crack_gear: config.crack.gear.as_str().to_string(),
         crack_tooth: config.crack.tooth,
-        faults: active_fault_labels(engine.dynamics().model().mesh()),
+        faults: active_fault_labels(
+            engine.dynamics().model().mesh(),
+            engine.dynamics().model().eccentricity(),
+        ),
         load_torque_nm: config.operating.load_torque_nm,
         driver_speed_rpm: config.operating.driver_speed_rpm,
         driver_sensor: sensor_name(GearSide::Driver),

@@ -24,7 +24,7 @@ use parquet::file::properties::WriterProperties;
 
 use super::DatasetError;
 use super::run::{FeatureRow, RawWindow, RunLabels, RunOutput};
-use gearbox_sim_core::physics::{FAULT_KINDS, FaultLabel};
+use gearbox_sim_core::physics::{FAULT_KINDS, FaultLabel, GearSide};
 use gearbox_sim_core::signal::{FeatureConfig, FeatureSet};
 
 /// Columns under construction.
@@ -130,10 +130,11 @@ pub fn spectral_column_names() -> (Vec<String>, Vec<String>, Vec<String>) {
     (harmonics, sidebands("tracked"), sidebands("other"))
 }
 
-/// The fault columns of the labels, per kind of [`FAULT_KINDS`] after the crack (whose own
-/// columns come first): `{kind}_gear` (`none` when absent), `{kind}_tooth` (-1 when absent or
-/// a whole-gear fault), then its severity columns (0 when absent). A new kind (e.g. a
-/// gear-level `eccentricity` with `amplitude_m`, `phase_rad`) is one more entry here.
+/// The fault columns of the labels, per tooth-fault kind of [`FAULT_KINDS`] after the crack
+/// (whose own columns come first): `{kind}_gear` (`none` when absent), `{kind}_tooth` (-1 when
+/// absent), then its severity columns (0 when absent). The eccentricity, a fault of a whole
+/// gear that both gears may have at once, has its own columns per gear
+/// ([`ECCENTRICITY_COLUMNS`]).
 pub const FAULT_COLUMNS: &[(&str, &[(&str, FaultField)])] = &[
     (
         "spall",
@@ -159,6 +160,21 @@ pub const FAULT_COLUMNS: &[(&str, &[(&str, FaultField)])] = &[
         ],
     ),
     ("missing_tooth", &[]),
+];
+
+/// The eccentricity columns, per gear: amplitude (m) and phase (rad), 0 when that gear runs
+/// true.
+pub const ECCENTRICITY_COLUMNS: [(GearSide, &str, &str); 2] = [
+    (
+        GearSide::Driver,
+        "eccentricity_driver_m",
+        "eccentricity_driver_phase_rad",
+    ),
+    (
+        GearSide::Driven,
+        "eccentricity_driven_m",
+        "eccentricity_driven_phase_rad",
+    ),
 ];
 
 /// A severity field of a [`FaultLabel`] as a label column.
@@ -244,6 +260,25 @@ fn fault_columns<'a>(columns: &mut Columns, labels: impl Iterator<Item = &'a Run
                 );
             }
         }
+    }
+    for (gear, amplitude_column, phase_column) in ECCENTRICITY_COLUMNS {
+        let of_gear = move |l: &'a RunLabels| {
+            l.faults
+                .iter()
+                .find(|f| f.kind == "eccentricity" && f.gear == gear)
+        };
+        columns.f64(
+            amplitude_column,
+            labels
+                .clone()
+                .map(move |l| of_gear(l).map_or(0.0, |f| f.amplitude_m)),
+        );
+        columns.f64(
+            phase_column,
+            labels
+                .clone()
+                .map(move |l| of_gear(l).map_or(0.0, |f| f.phase_rad)),
+        );
     }
 }
 

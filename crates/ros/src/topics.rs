@@ -800,10 +800,13 @@ impl TopicBuilder {
             driver_teeth_in_contact: driver_teeth,
             driven_teeth_in_contact: driven_teeth,
             cracked_tooth_in_contact: s.cracked_pair_in_contact,
-            faults: active_fault_labels(engine.dynamics().model().mesh())
-                .iter()
-                .map(GearFault::from)
-                .collect(),
+            faults: active_fault_labels(
+                engine.dynamics().model().mesh(),
+                engine.dynamics().model().eccentricity(),
+            )
+            .iter()
+            .map(GearFault::from)
+            .collect(),
         }
     }
 

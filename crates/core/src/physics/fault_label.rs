@@ -5,17 +5,25 @@
 //! A fault of a whole gear (eccentricity, run-out) is one more record with `tooth: None` and
 //! its `amplitude_m` / `phase_rad`; tooth faults leave those at 0.
 
+use super::eccentricity::Eccentricity;
 use super::mesh_stiffness::MeshStiffness;
 use super::params::GearSide;
 use super::tooth_fault::{FaultKind, ToothFault};
 
 /// The kinds of fault a label can name, in label order (the crack first).
-pub const FAULT_KINDS: [&str; 5] = ["crack", "spall", "pitting", "chip", "missing_tooth"];
+pub const FAULT_KINDS: [&str; 6] = [
+    "crack",
+    "spall",
+    "pitting",
+    "chip",
+    "missing_tooth",
+    "eccentricity",
+];
 
 /// One active fault (non-zero severity) as a label.
 #[derive(Debug, Clone, PartialEq)]
 pub struct FaultLabel {
-    /// One of [`FAULT_KINDS`] (or a gear-level kind such as `eccentricity`).
+    /// One of [`FAULT_KINDS`].
     pub kind: &'static str,
     /// The gear that carries it.
     pub gear: GearSide,
@@ -77,9 +85,10 @@ impl FaultLabel {
     }
 }
 
-/// The faults in effect in `mesh`: its cracks of depth > 0, then its other faults (zero
-/// severity is healthy and is not listed), each in the engine's order.
-pub fn active_fault_labels(mesh: &MeshStiffness) -> Vec<FaultLabel> {
+/// The faults in effect in `mesh` and the gears' `eccentricity`: its cracks of depth > 0, then
+/// its other faults (zero severity is healthy and is not listed), each in the engine's order,
+/// then the eccentricity of each gear with a non-zero amplitude (driver first).
+pub fn active_fault_labels(mesh: &MeshStiffness, eccentricity: &Eccentricity) -> Vec<FaultLabel> {
     let cracks = mesh
         .cracks()
         .filter(|c| c.max_depth_m() > 0.0)
@@ -91,5 +100,25 @@ pub fn active_fault_labels(mesh: &MeshStiffness) -> Vec<FaultLabel> {
         .faults()
         .filter(|f| !f.is_healthy())
         .map(FaultLabel::of_fault);
-    cracks.chain(others).collect()
+    let run_out = [
+        (
+            GearSide::Driver,
+            eccentricity.driver_m,
+            eccentricity.driver_phase_rad,
+        ),
+        (
+            GearSide::Driven,
+            eccentricity.driven_m,
+            eccentricity.driven_phase_rad,
+        ),
+    ]
+    .into_iter()
+    .filter(|&(_, amplitude_m, _)| amplitude_m > 0.0)
+    .map(|(gear, amplitude_m, phase_rad)| FaultLabel {
+        tooth: None,
+        amplitude_m,
+        phase_rad,
+        ..FaultLabel::tooth("eccentricity", gear, 0)
+    });
+    cracks.chain(others).chain(run_out).collect()
 }

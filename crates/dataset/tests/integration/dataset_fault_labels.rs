@@ -10,7 +10,9 @@ use std::collections::BTreeMap;
 
 use arrow_array::{Array, Float64Array, Int64Array, RecordBatch, StringArray, UInt32Array};
 use gearbox_sim_core::physics::GearSide;
-use gearbox_sim_dataset::writer::{FAULT_COLUMNS, fault_kinds, features_parquet, labels_parquet};
+use gearbox_sim_dataset::writer::{
+    ECCENTRICITY_COLUMNS, FAULT_COLUMNS, fault_kinds, features_parquet, labels_parquet,
+};
 use gearbox_sim_dataset::{DatasetSpec, RunOutput, plan_runs, run_config, simulate_run};
 use parquet::arrow::arrow_reader::ParquetRecordBatchReaderBuilder;
 
@@ -41,6 +43,11 @@ groups:
   - label: missing
     grid:
       missing_tooth.tooth: [2]
+  - label: run_out
+    grid:
+      eccentricity.driver_m: [0.00001]
+      eccentricity.driven_m: [0.00002]
+      eccentricity.driven_phase_rad: [0.5]
 ";
 
 /// The spec's runs, simulated once for both tests.
@@ -133,6 +140,22 @@ fn labels_name_every_fault_its_gear_tooth_and_severity() {
     let missing = &by_label["missing"].labels;
     assert_eq!(fault_kinds(missing), "missing_tooth");
     assert_eq!(missing.faults[0].tooth, Some(2));
+
+    // Both gears eccentric: one whole-gear record each (no tooth), driver first.
+    let run_out = &by_label["run_out"].labels;
+    assert_eq!(fault_kinds(run_out), "eccentricity");
+    let gears: Vec<_> = run_out
+        .faults
+        .iter()
+        .map(|f| (f.kind, f.gear, f.tooth, f.amplitude_m, f.phase_rad))
+        .collect();
+    assert_eq!(
+        gears,
+        [
+            ("eccentricity", GearSide::Driver, None, 1e-5, 0.0),
+            ("eccentricity", GearSide::Driven, None, 2e-5, 0.5)
+        ]
+    );
 }
 
 #[test]
@@ -184,4 +207,21 @@ fn the_labels_and_features_tables_carry_the_fault_columns() {
     let labels = read(labels_parquet(pitted).unwrap());
     assert_eq!(cell(&labels, "pitting_count", 0), "20");
     assert_eq!(cell(&labels, "crack_depth_m", 0), "1e-3");
+    // The eccentricity columns per gear: the spec's values, 0 elsewhere.
+    for run in runs {
+        let table = read(features_parquet(run).unwrap());
+        for (_, amplitude, phase) in ECCENTRICITY_COLUMNS {
+            let expected = match (run.labels.label.as_str(), amplitude) {
+                ("run_out", "eccentricity_driver_m") => ("1e-5", "0e0"),
+                ("run_out", "eccentricity_driven_m") => ("2e-5", "5e-1"),
+                _ => ("0e0", "0e0"),
+            };
+            assert_eq!(
+                (cell(&table, amplitude, 0), cell(&table, phase, 0)),
+                (expected.0.to_string(), expected.1.to_string()),
+                "{}: {amplitude}",
+                run.labels.label
+            );
+        }
+    }
 }
