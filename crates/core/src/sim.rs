@@ -155,7 +155,7 @@ impl Gearbox {
         let oversampling = config.simulation.oversampling as usize;
         let mut sensors = Vec::new();
         for (slot, &side) in fitted.iter().enumerate() {
-            let sensor_config = config.sensors.side(side).accelerometer_config();
+            let sensor_config = config.accelerometer_config(side);
             let sensor = Accelerometer::new_in_model(
                 &sensor_config,
                 config.sensors.seed,

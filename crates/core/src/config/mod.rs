@@ -7,6 +7,7 @@
 //! file that apply to a node name, applies them over the defaults, and validates once.
 
 pub mod faults;
+pub mod nuisance;
 pub mod params_file;
 pub mod ros_names;
 pub mod value;
@@ -14,14 +15,15 @@ pub mod value;
 use std::path::{Path, PathBuf};
 
 pub use faults::{ChipConfig, FaultsConfig, MissingToothConfig, PittingConfig, SpallConfig};
+pub use nuisance::{FluctuationBand, LoadRippleConfig, NuisanceConfig, SensorSpread};
 pub use params_file::{ParamAssignment, ParamsFileError, read_params_file};
 pub use value::{ParamKind, ParamValue};
 
 use crate::physics::{
     CrackShape, DRIVER_SPEED_RPM, DriverTorqueMode, DynamicsParams, DynamicsSimulator,
-    FrictionModel, GearPairParams, GearSide, InputSchedule, IntegratorMode, LOAD_TORQUE_NM,
-    LumpedModel, MaterialParams, PairGeometry, PhysicsError, RootModel, SensorLocation,
-    SimulationParams, ToothCrack,
+    FrictionModel, GearPairParams, GearSide, InputFluctuation, InputSchedule, IntegratorMode,
+    LOAD_TORQUE_NM, LumpedModel, MaterialParams, PairGeometry, PhysicsError, RootModel,
+    SensorLocation, SimulationParams, ToothCrack,
 };
 use crate::sensor::{AccelerometerConfig, Axis, Mounting, SensorPreset, SignedAxis};
 
@@ -263,6 +265,9 @@ pub struct GearboxConfig {
     pub features: FeaturesSettings,
     /// Node settings (`use_sim_time`).
     pub node: NodeSettings,
+    /// Seeded nuisances: speed and load fluctuation, sensor spread (`nuisance.*`; all off by
+    /// default).
+    pub nuisance: NuisanceConfig,
 }
 
 /// Where a rejected value came from.
@@ -1186,6 +1191,102 @@ pub static PARAMETERS: &[ParamSpec] = &[
             Ok(())
         },
     },
+    // Nuisances (docs/design/nuisances.md): seeded, all off by default.
+    ParamSpec {
+        name: "nuisance.seed",
+        kind: ParamKind::Integer,
+        description: "Seed of the nuisance draws (speed and load fluctuation, sensor gain and misalignment); datasets derive it from the run seed (default: 0)",
+        mutability: Mutability::StartupOnly,
+        get: |c| ParamValue::Integer(c.nuisance.seed as i64),
+        set: |c, v| {
+            let x = v.as_i64().ok_or_else(type_error)?;
+            c.nuisance.seed = u64::try_from(x).map_err(|_| format!("{x} is negative"))?;
+            Ok(())
+        },
+    },
+    double_param!(
+        "nuisance.speed_drift.rms_fraction",
+        nuisance.speed_drift.rms_fraction,
+        StartupOnly,
+        "RMS of the slow driver speed drift, fraction of the scheduled speed; drift + jitter below 0.044 (default: 0.0, off)"
+    ),
+    double_param!(
+        "nuisance.speed_drift.bandwidth_hz",
+        nuisance.speed_drift.bandwidth_hz,
+        StartupOnly,
+        "Bandwidth of the speed drift (flat spectrum up to it), Hz, (0, 1000] (default: 0.5)"
+    ),
+    double_param!(
+        "nuisance.speed_jitter.rms_fraction",
+        nuisance.speed_jitter.rms_fraction,
+        StartupOnly,
+        "RMS of the driver speed jitter, fraction of the scheduled speed (default: 0.0, off)"
+    ),
+    double_param!(
+        "nuisance.speed_jitter.bandwidth_hz",
+        nuisance.speed_jitter.bandwidth_hz,
+        StartupOnly,
+        "Bandwidth of the speed jitter, Hz, (0, 1000] (default: 20.0)"
+    ),
+    double_param!(
+        "nuisance.load_noise.rms_fraction",
+        nuisance.load_noise.rms_fraction,
+        StartupOnly,
+        "RMS of the band-limited load torque noise, fraction of the scheduled load (default: 0.0, off)"
+    ),
+    double_param!(
+        "nuisance.load_noise.bandwidth_hz",
+        nuisance.load_noise.bandwidth_hz,
+        StartupOnly,
+        "Bandwidth of the load noise, Hz, (0, 1000] (default: 10.0)"
+    ),
+    enum_param!(
+        "nuisance.load_ripple.shaft",
+        nuisance.load_ripple.shaft,
+        GearSide,
+        "driver, driven",
+        StartupOnly,
+        "Shaft whose orders the load ripple follows: driver or driven (default: driven)"
+    ),
+    doubles_param!(
+        "nuisance.load_ripple.orders",
+        nuisance.load_ripple.orders,
+        "Load ripple orders, cycles per revolution of that shaft, each in (0, 1000] (default: [])"
+    ),
+    doubles_param!(
+        "nuisance.load_ripple.amplitudes_fraction",
+        nuisance.load_ripple.amplitudes_fraction,
+        "Amplitude of each ripple order, fraction of the load torque (default: [])"
+    ),
+    doubles_param!(
+        "nuisance.load_ripple.phases_deg",
+        nuisance.load_ripple.phases_deg,
+        "Phase of each ripple order, deg; [] for all 0 (default: [])"
+    ),
+    double_param!(
+        "nuisance.sensor.driver.gain_sigma",
+        nuisance.driver_sensor.gain_sigma,
+        StartupOnly,
+        "Sigma of the driver-side sensor's gain error drawn per run, relative, 0..0.1 (default: 0.0)"
+    ),
+    double_param!(
+        "nuisance.sensor.driver.misalignment_sigma_rad",
+        nuisance.driver_sensor.misalignment_sigma_rad,
+        StartupOnly,
+        "Sigma of each component of the driver-side sensor's misalignment rotation drawn per run, rad, 0..0.05 (default: 0.0)"
+    ),
+    double_param!(
+        "nuisance.sensor.driven.gain_sigma",
+        nuisance.driven_sensor.gain_sigma,
+        StartupOnly,
+        "Sigma of the driven-side sensor's gain error drawn per run, relative, 0..0.1 (default: 0.0)"
+    ),
+    double_param!(
+        "nuisance.sensor.driven.misalignment_sigma_rad",
+        nuisance.driven_sensor.misalignment_sigma_rad,
+        StartupOnly,
+        "Sigma of each component of the driven-side sensor's misalignment rotation drawn per run, rad, 0..0.05 (default: 0.0)"
+    ),
     ParamSpec {
         name: "use_sim_time",
         kind: ParamKind::Bool,
@@ -1498,7 +1599,18 @@ impl GearboxConfig {
         self.faults
             .validate(&geometry, &cracked)
             .map_err(|(name, reason)| invalid(&name, reason))?;
+        self.nuisance
+            .validate()
+            .map_err(|(name, reason)| invalid(&name, reason))?;
         Ok(())
+    }
+
+    /// The accelerometer of `side` as fitted in this run: its settings, with the unit's
+    /// installation (gain error, misalignment) drawn from the nuisance seed.
+    pub fn accelerometer_config(&self, side: GearSide) -> AccelerometerConfig {
+        let mut config = self.sensors.side(side).accelerometer_config();
+        config.installation = self.nuisance.installation(side);
+        config
     }
 
     /// Where the sensor of `side` sits: its configured location, else on the housing at that
@@ -1554,7 +1666,13 @@ impl GearboxConfig {
             &self.dynamics,
         )?;
         model.set_faults(&self.faults.to_faults())?;
-        DynamicsSimulator::new(model, self.simulation.clone(), schedule, shape)
+        let mut simulator =
+            DynamicsSimulator::new(model, self.simulation.clone(), schedule, shape)?;
+        let fluctuation = self.nuisance.fluctuation();
+        if fluctuation != InputFluctuation::default() {
+            simulator.set_fluctuation(fluctuation)?;
+        }
+        Ok(simulator)
     }
 
     /// Every parameter with its current value, in declaration order.

@@ -7,6 +7,7 @@
 pub mod analog_filter;
 pub mod compliance;
 pub mod dynamics_params;
+pub mod fluctuation;
 pub mod housing;
 pub mod inputs;
 pub mod integrator;
@@ -22,6 +23,9 @@ pub mod transition;
 pub use analog_filter::{MAX_SENSOR_FILTERS, SensorFilterParams, quintic_hermite};
 pub use compliance::Quadrature;
 pub use dynamics_params::{DriverTorqueMode, DynamicsParams, FrictionModel};
+pub use fluctuation::{
+    BandLimitedNoise, InputFluctuation, LoadRipple, NOISE_COMPONENTS, NuisanceStream, nuisance_rng,
+};
 pub use housing::{BandLimitParams, HousingMode, HousingParams, SensorLocation};
 pub use inputs::{
     CRACK_DEPTH_M, DRIVER_SPEED_RPM, InputRange, InputSchedule, LOAD_TORQUE_NM, Profile,

@@ -11,6 +11,7 @@
 
 use super::PhysicsError;
 use super::analog_filter::MAX_SENSOR_FILTERS;
+use super::fluctuation::InputFluctuation;
 use super::housing::SensorLocation;
 use super::inputs::{DRIVER_SPEED_RPM, InputSchedule, LOAD_TORQUE_NM, Profile};
 use super::integrator::{SampleSpan, SplitStepRk4};
@@ -313,6 +314,8 @@ pub struct DynamicsSimulator {
     model: LumpedModel,
     settings: SimulationParams,
     schedule: InputSchedule,
+    /// Seeded nuisances on top of the schedule (and of the setters' values).
+    fluctuation: InputFluctuation,
     crack_shape: CrackShape,
     integrator: SplitStepRk4,
     table: Option<TransitionTable>,
@@ -405,10 +408,50 @@ impl DynamicsSimulator {
             model,
             settings,
             schedule,
+            fluctuation: InputFluctuation::default(),
             crack_shape,
         };
         sim.read_inputs()?;
         Ok(sim)
+    }
+
+    /// Adds seeded fluctuations on top of the scheduled speed and load (and of the setters'
+    /// values), from the next sample on; re-applies the initial static state when called before
+    /// the first sample, so that the run starts at rest under the fluctuated load.
+    pub fn set_fluctuation(&mut self, fluctuation: InputFluctuation) -> Result<(), PhysicsError> {
+        // Relative deviations: a speed must stay positive, a load must not reverse.
+        if fluctuation.speed_peak_bound() >= 0.5 {
+            return Err(PhysicsError::InvalidInput {
+                field: "speed fluctuation",
+                reason: format!(
+                    "the peak relative deviation can reach {:.3}; keep it below 0.5",
+                    fluctuation.speed_peak_bound()
+                ),
+            });
+        }
+        if fluctuation.load_peak_bound() >= 1.0 {
+            return Err(PhysicsError::InvalidInput {
+                field: "load fluctuation",
+                reason: format!(
+                    "the peak relative deviation can reach {:.3}; keep it below 1",
+                    fluctuation.load_peak_bound()
+                ),
+            });
+        }
+        let first_index =
+            -((self.settings.settling_time_s / self.settings.sample_period_s()).round() as i64);
+        let at_start = self.sample_index == first_index;
+        self.fluctuation = fluctuation;
+        self.read_inputs()?;
+        if at_start {
+            self.state = self.model.static_state(self.load_torque_nm);
+        }
+        Ok(())
+    }
+
+    /// The fluctuations in effect.
+    pub fn fluctuation(&self) -> &InputFluctuation {
+        &self.fluctuation
     }
 
     /// Runs the settling samples (no output).
@@ -427,19 +470,30 @@ impl DynamicsSimulator {
     fn read_inputs(&mut self) -> Result<(), PhysicsError> {
         let t = self.time_of(self.sample_index);
         let t_next = self.time_of(self.sample_index + 1);
-        let torque = self
+        let mut torque = self
             .torque_override
             .unwrap_or_else(|| self.schedule.load_torque_nm.value_at(t));
         let depth = self
             .crack_override
             .unwrap_or_else(|| self.schedule.crack_depth_m.value_at(t));
-        let (speed, next_speed) = match self.speed_override {
+        let (mut speed, mut next_speed) = match self.speed_override {
             Some(s) => (s, s),
             None => (
                 rpm_to_rad_s(self.schedule.driver_speed_rpm.value_at(t)),
                 rpm_to_rad_s(self.schedule.driver_speed_rpm.value_at(t_next)),
             ),
         };
+        // The nuisances scale the scheduled values; none (the default) leaves them untouched.
+        let fluctuation = &self.fluctuation;
+        let (speed_varies, load_varies) = (fluctuation.speed_varies(), fluctuation.load_varies());
+        if speed_varies {
+            speed *= 1.0 + fluctuation.speed_deviation_at(t);
+            next_speed *= 1.0 + fluctuation.speed_deviation_at(t_next);
+        }
+        if load_varies {
+            let driver_angle_rad = self.periods as f64 * self.period_angle_rad + self.phase_rad;
+            torque *= 1.0 + fluctuation.load_deviation_at(t, driver_angle_rad, self.gear_ratio);
+        }
         let resolution = self.settings.crack_depth_resolution_m;
         // Apply once the change reaches the resolution, and always where the profile is flat
         // (so that its final value is reached exactly).
@@ -484,7 +538,11 @@ impl DynamicsSimulator {
             self.speed_override.is_some(),
             1,
         ));
-        self.inputs_fixed_until = reread.max(self.sample_index + 1);
+        self.inputs_fixed_until = if speed_varies || load_varies {
+            self.sample_index + 1
+        } else {
+            reread.max(self.sample_index + 1)
+        };
         Ok(())
     }
 

@@ -4,7 +4,7 @@
 use rand_chacha::ChaCha8Rng;
 
 use super::adc::Digitiser;
-use super::config::AccelerometerConfig;
+use super::config::{AccelerometerConfig, Installation};
 use super::error::SensorError;
 use super::filter::MAX_FILTER_ORDER;
 use super::noise::{GaussMarkovBias, NoiseStream, normal3, sensor_rng};
@@ -29,7 +29,8 @@ enum AntiAlias {
     },
 }
 
-/// One accelerometer. Per output sample, in this order: mounting (model -> sensor axes),
+/// One accelerometer. Per output sample, in this order: mounting (model -> sensor axes), the
+/// unit's installation (gain error and misalignment, [`Installation`]; gravity too),
 /// anti-alias Butterworth (analog, in the model state, or digital on a fine grid), sampling at
 /// `t_n = t0 + n / ODR`, then gravity,
 /// constant bias, Gauss-Markov bias and white noise, then saturation and quantisation.
@@ -41,6 +42,8 @@ pub struct Accelerometer {
     config: AccelerometerConfig,
     anti_alias: AntiAlias,
     constant_bias_mps2: [f64; 3],
+    /// `gain R` of the unit's installation; `None` when nominal (the step is skipped).
+    installation: Option<[[f64; 3]; 3]>,
     back_end: BackEnd,
 }
 
@@ -160,7 +163,12 @@ impl Accelerometer {
         } else {
             [0.0; 3]
         };
-        let gravity_mps2 = config.gravity.reading_at_rest_mps2();
+        let installation =
+            (!config.installation.is_nominal()).then(|| config.installation.matrix());
+        let mut gravity_mps2 = config.gravity.reading_at_rest_mps2();
+        if let Some(matrix) = &installation {
+            gravity_mps2 = Installation::apply(matrix, gravity_mps2);
+        }
         let offset_mps2 = std::array::from_fn(|i| gravity_mps2[i] + constant_bias_mps2[i]);
         let dynamic_bias = GaussMarkovBias::new(
             config.dynamic_bias_sigma_mps2,
@@ -172,6 +180,7 @@ impl Accelerometer {
             config: config.clone(),
             anti_alias,
             constant_bias_mps2,
+            installation,
             back_end: BackEnd {
                 digitiser: Digitiser::new(config.full_scale_mps2(), config.resolution_bits),
                 offset_mps2,
@@ -240,10 +249,15 @@ impl Accelerometer {
         };
         let mounting = self.config.mounting;
         let rate = self.config.output_rate_hz;
+        let installation = self.installation;
         for (k, a) in filtered_model_mps2.iter().enumerate() {
             let index = first + k as u64;
             let time_s = start_time_s + index as f64 / rate;
-            out.push(self.back_end.convert(index, time_s, mounting.apply(*a)));
+            let mut sensed = mounting.apply(*a);
+            if let Some(matrix) = &installation {
+                sensed = Installation::apply(matrix, sensed);
+            }
+            out.push(self.back_end.convert(index, time_s, sensed));
         }
     }
 
@@ -257,6 +271,7 @@ impl Accelerometer {
             return;
         }
         let mounting = self.config.mounting;
+        let installation = self.installation;
         let AntiAlias::Digital(decimator) = &mut self.anti_alias else {
             return;
         };
@@ -266,6 +281,12 @@ impl Accelerometer {
         for chunk in accel_model_mps2.chunks(mounted.len()) {
             for (m, a) in mounted.iter_mut().zip(chunk) {
                 *m = mounting.apply(*a);
+            }
+            // Linear and time-invariant like the filter, so applying it before is the same.
+            if let Some(matrix) = &installation {
+                for m in mounted.iter_mut().take(chunk.len()) {
+                    *m = Installation::apply(matrix, *m);
+                }
             }
             decimator.push_with(&mounted[..chunk.len()], |index, time_s, filtered| {
                 out.push(back_end.convert(index, time_s, filtered));

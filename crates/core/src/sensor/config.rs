@@ -45,6 +45,69 @@ impl GravityConfig {
     }
 }
 
+/// How one unit differs from the nominal sensor on its nominal mounting: a sensitivity (gain)
+/// error and a small rotation of its axes. The reading becomes `gain R(rotation) a` for the
+/// acceleration `a` on the nominal sensor axes (gravity included: a tilted sensor sees gravity
+/// tilted), before the offsets, noise and the ADC (docs/design/nuisances.md).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Installation {
+    /// Sensitivity relative to the datasheet's, > 0 (default: 1.0).
+    pub gain: f64,
+    /// Rotation vector (axis x angle) of the sensor's axes from their nominal directions, on the
+    /// nominal sensor axes, rad, each component within +-0.5 (default: [0, 0, 0]).
+    pub misalignment_rad: [f64; 3],
+}
+
+impl Default for Installation {
+    fn default() -> Self {
+        Self {
+            gain: 1.0,
+            misalignment_rad: [0.0; 3],
+        }
+    }
+}
+
+impl Installation {
+    /// Whether the unit reads exactly as the nominal sensor (then the chain skips this step,
+    /// so that the default is bit-identical to a chain without it).
+    pub fn is_nominal(&self) -> bool {
+        *self == Self::default()
+    }
+
+    /// Matrix `gain R` (row = actual sensor axis, column = nominal sensor axis); `R` rotates
+    /// vectors by `-misalignment_rad`, which is how a vector fixed in space looks from axes
+    /// rotated by `+misalignment_rad`.
+    pub fn matrix(&self) -> [[f64; 3]; 3] {
+        let [x, y, z] = self.misalignment_rad;
+        let axes_rotation = nalgebra::Rotation3::from_scaled_axis(nalgebra::Vector3::new(x, y, z));
+        let m = axes_rotation.inverse().into_inner() * self.gain;
+        std::array::from_fn(|r| std::array::from_fn(|c| m[(r, c)]))
+    }
+
+    /// `gain R a`.
+    #[inline]
+    pub fn apply(matrix: &[[f64; 3]; 3], a: [f64; 3]) -> [f64; 3] {
+        std::array::from_fn(|r| matrix[r][0] * a[0] + matrix[r][1] * a[1] + matrix[r][2] * a[2])
+    }
+
+    /// Checks the gain (finite, positive) and the rotation (finite, each within +-0.5 rad:
+    /// a misalignment, not a remounting).
+    pub fn validate(&self) -> Result<(), SensorError> {
+        positive("installation.gain", self.gain)?;
+        if let Some(bad) = self
+            .misalignment_rad
+            .iter()
+            .find(|r| !(r.is_finite() && r.abs() <= 0.5))
+        {
+            return Err(SensorError::Misalignment {
+                field: "installation.misalignment_rad",
+                value: *bad,
+            });
+        }
+        Ok(())
+    }
+}
+
 /// Configuration of one accelerometer. [`AccelerometerConfig::from_preset`] fills every field
 /// from a datasheet preset; the defaults are those of the IIS3DWB preset.
 #[derive(Debug, Clone, PartialEq)]
@@ -80,6 +143,9 @@ pub struct AccelerometerConfig {
     pub gravity: GravityConfig,
     /// Mapping of model axes to sensor axes (default: identity).
     pub mounting: Mounting,
+    /// This unit's sensitivity error and its small misalignment on the pad, applied after
+    /// `mounting` (default: gain 1, no misalignment).
+    pub installation: Installation,
     /// Order of the anti-alias Butterworth, 1..=16 (default: 4; the ideal preset uses 8).
     pub filter_order: usize,
 }
@@ -114,6 +180,7 @@ impl AccelerometerConfig {
                 ..GravityConfig::default()
             },
             mounting: Mounting::default(),
+            installation: Installation::default(),
             filter_order: sheet.filter_order,
         }
     }
@@ -175,6 +242,7 @@ impl AccelerometerConfig {
         positive("dynamic_bias_tau_s", self.dynamic_bias_tau_s)?;
         non_negative("gravity.magnitude_mps2", self.gravity.magnitude_mps2)?;
         self.mounting.validate()?;
+        self.installation.validate()?;
         if self.filter_order == 0 || self.filter_order > MAX_FILTER_ORDER {
             return Err(SensorError::FilterOrder {
                 field: "filter_order",

@@ -14,6 +14,14 @@ pub enum SensorError {
         /// Offending value.
         value: f64,
     },
+    /// A misalignment component is not finite or exceeds 0.5 rad.
+    #[error("sensor field `{field}` must be finite and within +-0.5 rad, got {value}")]
+    Misalignment {
+        /// Name of the field.
+        field: &'static str,
+        /// Offending value, rad.
+        value: f64,
+    },
     /// A field that must be a finite number at least zero is not.
     #[error("sensor field `{field}` must be finite and >= 0, got {value}")]
     NegativeOrNotFinite {

@@ -38,7 +38,7 @@ pub mod sample;
 pub use accelerometer::Accelerometer;
 pub use adc::Digitiser;
 pub use axes::{Axis, Mounting, SignedAxis};
-pub use config::{AccelerometerConfig, GravityConfig};
+pub use config::{AccelerometerConfig, GravityConfig, Installation};
 pub use error::SensorError;
 pub use filter::{AxisFilter, Biquad, ButterworthLowPass};
 pub use noise::{GaussMarkovBias, NoiseStream, sensor_rng};

@@ -8,6 +8,7 @@ mod dynamics_housing;
 mod dynamics_inputs;
 mod dynamics_invariants;
 mod dynamics_spectrum;
+mod nuisances;
 mod sensor_antialias;
 mod sensor_digitise;
 mod sensor_in_model;
