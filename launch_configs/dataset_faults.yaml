@@ -9,11 +9,26 @@
 # same operating points and draws the sensor part and noise seed, so that a classifier has to
 # learn the fault, not the operating point or the sensor.
 #
-# Not yet in this spec: the nuisance factors of issue 15 (speed drift and jitter, load ripple,
-# sensor gain and mounting variation between runs) are not built yet; the runs are at steady
-# speed and load, which makes the classes easier to tell apart than real data would.
+# Nuisances (docs/design/nuisances.md), the same in every class, drawn per run from a seed
+# derived from the run seed (the labels record the draws: nuisance_*, sensor_gain_*,
+# sensor_misalignment_*): the speed is never steady and the load never constant, and no two
+# sensors read alike, so that a classifier cannot lean on a perfectly steady operating point
+# or one unit's calibration. Moderate values, of the order real test rigs and plants show:
+#   - speed drift 0.3 % RMS below 0.5 Hz (a speed-controlled drive regulating to a fraction of
+#     a percent; over a 2 s run it is mostly an offset of a few rpm and a slow slope),
+#   - speed jitter 0.1 % RMS up to 20 Hz (drive ripple, coupling and belt irregularity),
+#   - load noise 2 % RMS up to 10 Hz (a brake or process load that is not constant),
+#   - load ripple at orders 1 and 2 of the driven (load) shaft, 1 % and 0.5 % (misaligned
+#     coupling, shaft bow),
+#   - each sensor's gain within 2 % (1 sigma; accelerometer sensitivity tolerances are
+#     +-5..10 % before calibration) and its axes within 1 deg (0.0175 rad per component, a
+#     stud or adhesive mount on a hand-finished pad).
+# These values keep every fault's signature but move every indicator a little, which is the
+# point: together with the sensor choice they make the classes harder to separate than at
+# steady speed and load.
 #
-# Speeds 1000/2000/2500 rpm keep the fast integrator (see dataset_balanced.yaml).
+# The speed fluctuation runs the general RK4 (the fast integrator needs a constant speed): a
+# run costs several times more than at steady speed (docs/design/nuisances.md, Cost).
 # Size: 6 classes x 3 speeds x 2 loads x 2 repeats = 72 runs x 2 s.
 name: multi_fault
 seed: 2027
@@ -22,6 +37,19 @@ raw_windows: false
 bags: false
 parameters:
   features.window_revolutions: 8
+  nuisance.speed_drift.rms_fraction: 0.003
+  nuisance.speed_drift.bandwidth_hz: 0.5
+  nuisance.speed_jitter.rms_fraction: 0.001
+  nuisance.speed_jitter.bandwidth_hz: 20.0
+  nuisance.load_noise.rms_fraction: 0.02
+  nuisance.load_noise.bandwidth_hz: 10.0
+  nuisance.load_ripple.shaft: driven
+  nuisance.load_ripple.orders: [1.0, 2.0]
+  nuisance.load_ripple.amplitudes_fraction: [0.01, 0.005]
+  nuisance.sensor.driver.gain_sigma: 0.02
+  nuisance.sensor.driver.misalignment_sigma_rad: 0.0175
+  nuisance.sensor.driven.gain_sigma: 0.02
+  nuisance.sensor.driven.misalignment_sigma_rad: 0.0175
 groups:
   - label: healthy
     repeats: 2

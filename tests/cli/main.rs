@@ -8,6 +8,7 @@ mod cli_scenario;
 mod cli_simulate;
 mod cli_stiffness;
 mod dataset_determinism;
+mod dataset_nuisances;
 mod docs_params;
 mod golden_outputs;
 mod ros_args;

@@ -13,6 +13,7 @@
 
 pub mod bag;
 pub mod manifest;
+pub mod nuisance;
 pub mod run;
 pub mod spec;
 pub mod sweep;
@@ -273,7 +274,11 @@ fn one_run(
     } else {
         None
     };
-    let output = simulate_run(config, plan, spec.duration_s, spec.raw_windows, recorder)?;
+    let mut output = simulate_run(config, plan, spec.duration_s, spec.raw_windows, recorder)?;
+    // One schema for every run of a spec that names nuisances (also where a run draws none).
+    if output.labels.nuisance.is_none() && nuisance::spec_has_nuisances(spec) {
+        output.labels.nuisance = Some(nuisance::labels(config, output.labels.duration_s));
+    }
     for (file, hash) in &output.recorded_files {
         extra.insert(format!("{relative}/{file}"), hash.clone());
     }

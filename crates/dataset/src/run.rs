@@ -3,6 +3,7 @@
 
 use std::collections::BTreeMap;
 
+use super::nuisance::{self, NuisanceLabels};
 use super::sweep::RunPlan;
 use super::{BlockRecorder, DatasetError};
 use gearbox_sim_core::config::{GearboxConfig, ValueSource};
@@ -52,6 +53,9 @@ pub struct RunLabels {
     pub run_seed: u64,
     /// Simulated time after settling, s.
     pub duration_s: f64,
+    /// The nuisances drawn for the run (the `nuisance_*` and `sensor_*` columns), when the
+    /// spec names any (docs/design/nuisances.md).
+    pub nuisance: Option<NuisanceLabels>,
 }
 
 /// The features of one window of one sensor.
@@ -261,6 +265,10 @@ pub fn simulate_run(
         noise_seed: config.sensors.seed,
         run_seed: plan.run_seed,
         duration_s: done as f64 / model_rate,
+        nuisance: config
+            .nuisance
+            .any_on()
+            .then(|| nuisance::labels(config, done as f64 / model_rate)),
     };
     let recorded_files = match recorder {
         Some(recorder) => recorder.finish()?,

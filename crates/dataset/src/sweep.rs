@@ -194,6 +194,7 @@ pub fn run_config(spec: &DatasetSpec, plan: &RunPlan) -> Result<GearboxConfig, D
         }
     }
     config.sensors.seed = plan.noise_seed;
+    super::nuisance::seed_run(spec, plan, &mut config);
     config.validate().map_err(|e| {
         let settings: Vec<String> = plan
             .settings

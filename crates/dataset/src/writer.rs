@@ -23,6 +23,7 @@ use parquet::basic::{Compression, ZstdLevel};
 use parquet::file::properties::WriterProperties;
 
 use super::DatasetError;
+use super::nuisance::NuisanceLabels;
 use super::run::{FeatureRow, RawWindow, RunLabels, RunOutput};
 use gearbox_sim_core::signal::{FeatureConfig, FeatureSet};
 
@@ -167,7 +168,57 @@ fn label_columns<'a>(columns: &mut Columns, labels: impl Iterator<Item = &'a Run
     }
     columns.u64("noise_seed", labels.clone().map(|l| l.noise_seed));
     columns.u64("run_seed", labels.clone().map(|l| l.run_seed));
-    columns.f64("duration_s", labels.map(|l| l.duration_s));
+    columns.f64("duration_s", labels.clone().map(|l| l.duration_s));
+    nuisance_columns(columns, labels);
+}
+
+/// The nuisance block (docs/design/nuisances.md): present when the run's labels have it (every
+/// run of a spec that names a `nuisance.*` parameter).
+fn nuisance_columns<'a>(
+    columns: &mut Columns,
+    labels: impl Iterator<Item = &'a RunLabels> + Clone,
+) {
+    let Some(nuisances) = labels
+        .clone()
+        .map(|l| l.nuisance.as_ref())
+        .collect::<Option<Vec<&NuisanceLabels>>>()
+    else {
+        return;
+    };
+    let all = || nuisances.iter().copied();
+    columns.u64("nuisance_seed", all().map(|n| n.seed));
+    columns.f64(
+        "nuisance_speed_mean_offset_rpm",
+        all().map(|n| n.speed_mean_offset_rpm),
+    );
+    columns.f64(
+        "nuisance_speed_drift_rms_rpm",
+        all().map(|n| n.speed_drift_rms_rpm),
+    );
+    columns.f64(
+        "nuisance_speed_jitter_rms_rpm",
+        all().map(|n| n.speed_jitter_rms_rpm),
+    );
+    columns.f64(
+        "nuisance_load_noise_rms_nm",
+        all().map(|n| n.load_noise_rms_nm),
+    );
+    columns.f64(
+        "nuisance_load_ripple_amplitude_nm",
+        all().map(|n| n.load_ripple_amplitude_nm),
+    );
+    for (i, side) in ["driver", "driven"].iter().enumerate() {
+        columns.f64(
+            &format!("sensor_gain_{side}"),
+            all().map(|n| n.sensor_gain[i]),
+        );
+        for (axis, name) in ["x", "y", "z"].iter().enumerate() {
+            columns.f64(
+                &format!("sensor_misalignment_{side}_{name}_rad"),
+                all().map(|n| n.sensor_misalignment_rad[i][axis]),
+            );
+        }
+    }
 }
 
 /// The features table of a run (labels repeated on every row).

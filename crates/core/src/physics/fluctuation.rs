@@ -128,10 +128,15 @@ pub enum NuisanceStream {
     DrivenSensor = 4,
 }
 
-/// The seeded generator of one nuisance source: ChaCha8(`seed`), stream = the source.
+/// First ChaCha8 stream of the nuisances: far above the sensors' streams (`4 sensor + c`), so
+/// that a nuisance seed equal to the sensors' seed still gives independent draws.
+pub const NUISANCE_STREAM_BASE: u64 = 1 << 40;
+
+/// The seeded generator of one nuisance source: ChaCha8(`seed`), stream
+/// [`NUISANCE_STREAM_BASE`] + the source.
 pub fn nuisance_rng(seed: u64, stream: NuisanceStream) -> ChaCha8Rng {
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
-    rng.set_stream(stream as u64);
+    rng.set_stream(NUISANCE_STREAM_BASE + stream as u64);
     rng
 }
 

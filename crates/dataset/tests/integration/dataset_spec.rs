@@ -262,3 +262,25 @@ fn the_multi_fault_spec_is_class_balanced_and_valid() {
     let counts: Vec<u64> = per_label.values().copied().collect();
     assert!(counts.iter().all(|&c| c == counts[0]), "{per_label:?}");
 }
+
+#[test]
+fn the_multi_fault_spec_turns_the_nuisances_on_with_a_seed_per_run() {
+    // docs/design/nuisances.md: every run of the shipped multi-fault spec has its speed, load
+    // and sensor nuisances on, each run its own nuisance seed (derived from its run seed), and
+    // the plan of a run is the same each time (reruns are identical).
+    let text = include_str!("../../../../launch_configs/dataset_faults.yaml");
+    let spec = DatasetSpec::parse(text).unwrap();
+    assert!(gearbox_sim_dataset::nuisance::spec_has_nuisances(&spec));
+    let mut seeds = std::collections::BTreeSet::new();
+    for run in plan_runs(&spec) {
+        let config = run_config(&spec, &run).unwrap();
+        let n = &config.nuisance;
+        assert!(n.speed_drift.rms_fraction > 0.0 && n.speed_jitter.rms_fraction > 0.0);
+        assert!(n.load_noise.rms_fraction > 0.0 && !n.load_ripple.orders.is_empty());
+        assert!(n.driver_sensor.gain_sigma > 0.0 && n.driven_sensor.gain_sigma > 0.0);
+        assert_eq!(n.seed, run.run_seed >> 1);
+        assert_eq!(run_config(&spec, &run).unwrap(), config);
+        seeds.insert(n.seed);
+    }
+    assert_eq!(seeds.len() as u64, spec.run_count());
+}
