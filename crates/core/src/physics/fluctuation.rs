@@ -13,7 +13,7 @@
 //! and exactly zero above it, and its mean square over a long draw is exactly `rms^2`. The
 //! frequencies drawn inside the sub-bands (rather than on a grid) keep it from repeating with
 //! period `N / bandwidth`. Its marginal is Gaussian in the limit of many cosines (central limit
-//! theorem; with 64 the excess kurtosis is -0.05, small for this use).
+//! theorem; the excess kurtosis of N random-phase cosines is -1.5 / N, -0.023 for 64).
 //!
 //! All fluctuations are relative: the speed is `scheduled (1 + drift(t) + jitter(t))` and the
 //! load `scheduled (1 + noise(t) + sum_k a_k cos(order_k theta_shaft + phase_k))`, so the same
