@@ -373,7 +373,9 @@ fn nuisances_are_deterministic_by_seed() {
 /// A bad nuisance value's error names the parameter.
 #[test]
 fn a_bad_value_names_its_parameter() {
-    let cases: [(&str, ParamValue, Option<(&str, ParamValue)>); 7] = [
+    // (the bad parameter, its value, another setting it needs to be bad)
+    type Case = (&'static str, ParamValue, Option<(&'static str, ParamValue)>);
+    let cases: [Case; 7] = [
         (
             "nuisance.speed_drift.rms_fraction",
             ParamValue::Double(-0.01),
