@@ -534,3 +534,31 @@ fn params_files_are_typed_by_the_same_rcl_rules_as_p_values() {
     assert_eq!(from_file.node.topics.hardware_id, "42");
     assert_eq!(from_file, from_p);
 }
+
+/// The nuisances (docs/design/nuisances.md) are off by default in the node, taken at start-up
+/// from `-p` or a params file (a bad one is refused, named), and fixed while it runs.
+#[test]
+fn nuisances_are_off_by_default_and_start_up_parameters() {
+    let setup = NodeSetup::from_ros_args(&RosArgs::default()).unwrap();
+    assert!(!setup.gearbox.nuisance.any_on());
+    let mut setup = NodeSetup::from_ros_args(&args(&[
+        "-p",
+        "nuisance.speed_jitter.rms_fraction:=0.002",
+        "-p",
+        "nuisance.seed:=7",
+    ]))
+    .unwrap();
+    assert_eq!(setup.gearbox.nuisance.speed_jitter.rms_fraction, 0.002);
+    assert_eq!(setup.gearbox.nuisance.seed, 7);
+    let err = check_runtime_change(
+        &mut setup,
+        "nuisance.load_noise.rms_fraction",
+        &ParameterValue::Double(0.01),
+    )
+    .unwrap_err();
+    assert!(err.contains("cannot be changed at run time"), "{err}");
+    let err = NodeSetup::from_ros_args(&args(&["-p", "nuisance.load_noise.rms_fraction:=0.5"]))
+        .unwrap_err()
+        .to_string();
+    assert!(err.contains("nuisance.load_noise.rms_fraction"), "{err}");
+}
