@@ -12,7 +12,6 @@ A bag cut short (as a killed writer leaves it) is restored by `gearbox_sim bag r
 
 import dataclasses
 import math
-import os
 import shutil
 import subprocess
 import sys
@@ -23,11 +22,13 @@ import pytest
 from mcap.reader import make_reader
 from mcap_ros2.reader import read_ros2_messages
 from rosbags.highlevel import AnyReader
-from rosbags.typesys import Stores, get_types_from_msg, get_typestore
+from rosbags.typesys import Stores, get_typestore
+
+from test_bags import embedded_types
 from ruamel.yaml import YAML
+from conftest import built
 
 REPO = Path(__file__).resolve().parents[2]
-RULE = "\n" + "=" * 80 + "\n"
 DURATION_S = 1.0
 TOPICS = {
     "/gearbox/imu/data_raw": "sensor_msgs/msg/Imu",
@@ -41,10 +42,7 @@ TOPICS = {
 
 
 def binary():
-    path = Path(os.environ.get("GEARBOX_SIM_BIN", REPO / "target" / "debug" / "gearbox_sim"))
-    if not path.exists():
-        pytest.fail(f"{path} missing: run `cargo build --bins` first")
-    return path
+    return built("gearbox_sim", "GEARBOX_SIM_BIN")
 
 
 def simulate_bag(directory, *extra):
@@ -75,8 +73,7 @@ def typestore_for(mcap_path):
         summary = make_reader(f).get_summary()
     for schema in summary.schemas.values():
         if schema.name.startswith("gearbox_sim/"):
-            typestore.register(get_types_from_msg(schema.data.decode().split(RULE)[0],
-                                                  schema.name))
+            typestore.register(embedded_types(schema.name, schema.data.decode()))
     return typestore
 
 
