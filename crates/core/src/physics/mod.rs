@@ -7,6 +7,7 @@
 pub mod analog_filter;
 pub mod compliance;
 pub mod dynamics_params;
+pub mod eccentricity;
 pub mod fault_label;
 pub mod fluctuation;
 pub mod housing;
@@ -24,6 +25,7 @@ pub mod transition;
 pub use analog_filter::{MAX_SENSOR_FILTERS, SensorFilterParams, quintic_hermite};
 pub use compliance::Quadrature;
 pub use dynamics_params::{DriverTorqueMode, DynamicsParams, FrictionModel};
+pub use eccentricity::{Eccentricity, TransmissionError};
 pub use fault_label::{FAULT_KINDS, FaultLabel, active_fault_labels};
 pub use fluctuation::{
     BandLimitedNoise, InputFluctuation, LoadRipple, NOISE_COMPONENTS, NuisanceStream, nuisance_rng,
