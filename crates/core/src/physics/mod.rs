@@ -9,6 +9,7 @@ pub mod compliance;
 pub mod dynamics_params;
 pub mod eccentricity;
 pub mod fault_label;
+pub mod fluctuation;
 pub mod housing;
 pub mod inputs;
 pub mod integrator;
@@ -26,6 +27,9 @@ pub use compliance::Quadrature;
 pub use dynamics_params::{DriverTorqueMode, DynamicsParams, FrictionModel};
 pub use eccentricity::{Eccentricity, TransmissionError};
 pub use fault_label::{FAULT_KINDS, FaultLabel, active_fault_labels};
+pub use fluctuation::{
+    BandLimitedNoise, InputFluctuation, LoadRipple, NOISE_COMPONENTS, NuisanceStream, nuisance_rng,
+};
 pub use housing::{BandLimitParams, HousingMode, HousingParams, SensorLocation};
 pub use inputs::{
     CRACK_DEPTH_M, DRIVER_SPEED_RPM, InputRange, InputSchedule, LOAD_TORQUE_NM, Profile,

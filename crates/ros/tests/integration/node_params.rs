@@ -621,3 +621,31 @@ fn fault_severities_are_set_at_run_time_and_bad_ones_are_named() {
         assert_eq!(setup, before, "{name}: a rejected set changes nothing");
     }
 }
+
+/// The nuisances (docs/design/nuisances.md) are off by default in the node, taken at start-up
+/// from `-p` or a params file (a bad one is refused, named), and fixed while it runs.
+#[test]
+fn nuisances_are_off_by_default_and_start_up_parameters() {
+    let setup = NodeSetup::from_ros_args(&RosArgs::default()).unwrap();
+    assert!(!setup.gearbox.nuisance.any_on());
+    let mut setup = NodeSetup::from_ros_args(&args(&[
+        "-p",
+        "nuisance.speed_jitter.rms_fraction:=0.002",
+        "-p",
+        "nuisance.seed:=7",
+    ]))
+    .unwrap();
+    assert_eq!(setup.gearbox.nuisance.speed_jitter.rms_fraction, 0.002);
+    assert_eq!(setup.gearbox.nuisance.seed, 7);
+    let err = check_runtime_change(
+        &mut setup,
+        "nuisance.load_noise.rms_fraction",
+        &ParameterValue::Double(0.01),
+    )
+    .unwrap_err();
+    assert!(err.contains("cannot be changed at run time"), "{err}");
+    let err = NodeSetup::from_ros_args(&args(&["-p", "nuisance.load_noise.rms_fraction:=0.5"]))
+        .unwrap_err()
+        .to_string();
+    assert!(err.contains("nuisance.load_noise.rms_fraction"), "{err}");
+}
