@@ -22,7 +22,10 @@
 //! the gear bodies and filter in the state too). The paper's figures of `reproduce` run the
 //! seed's model whatever the housing settings (issue 9 item 7), so its Figure 7-14 CSVs are
 //! those of 4c7b0d1 in both sets; its housing study (`housing_*.csv`, always with the housing)
-//! was added then.
+//! was added then. Issue 15 gave the ground truth its `GearFault[] faults` (the bag's schema
+//! text and 4 bytes per message) and the dataset tables their fault columns, then the
+//! eccentricity columns and the GearFault kind comment (bag and manifest both times); the
+//! simulate, stiffness and reproduce outputs did not change.
 
 use std::path::Path;
 use std::process::Command;
@@ -290,11 +293,11 @@ const EXPECTED: &[(&str, &str)] = &[
     ),
     (
         "bag/bag_0.mcap",
-        "fbc91de32666107444b3dd37b245ffd8a7900e67ac19f11e27e39b46268368ac",
+        "94a0c1b67b83d1cbcdfb21d3d44ce24edb8f466239b93c361eb275441f129fc9",
     ),
     (
         "dataset/manifest.json",
-        "68051901ea20adced5bd97b074b4960b05e46b4267b1d96a922cda9b6be4629c",
+        "ceeaae35053aaacd7e2996b128e3d29e02c9bd31dcc376d06856f35f9cfcfd6c",
     ),
     (
         "repro/fig07_mesh_stiffness.csv",
@@ -358,11 +361,11 @@ const EXPECTED_SEED_MODEL: &[(&str, &str)] = &[
     ),
     (
         "bag/bag_0.mcap",
-        "d49be8a6175f0dacc3fcd6b90934e4ebde54ec314e5c11a91fb0c520e21d18c3",
+        "46b1737c6b7e4d9b38df4568733171d7d3c67ff34bdc85e16424b8a3027a03aa",
     ),
     (
         "dataset/manifest.json",
-        "5adc88cad5d318f70d2e51fbe42857bad89a025da3b4e4bb2dd1d467ff92ad06",
+        "9587c006352ab72d74495369e46e89cdc17ea1b0d02cb1621a3c3924d3244184",
     ),
     (
         "repro/fig07_mesh_stiffness.csv",
