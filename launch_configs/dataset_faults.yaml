@@ -1,9 +1,9 @@
 # A class-balanced multi-fault dataset (gearbox_sim dataset --spec THIS): can a classifier
 # tell the gear faults apart (docs/design/faults.md)?
 #
-# Six classes with the same number of runs each: healthy, root crack, spall, pitting, chip
-# (tooth breakage) and a missing tooth, all on tooth 0 of the driven gear, each with its
-# severity drawn per run within its band. The labels say which fault (the group label and
+# Seven classes with the same number of runs each: healthy, root crack, spall, pitting, chip
+# (tooth breakage) and a missing tooth, all on tooth 0 of the driven gear, and a run-out
+# (eccentricity) of the driven gear, each with its severity drawn per run within its band. The labels say which fault (the group label and
 # fault_kinds), which gear and tooth ({kind}_gear, {kind}_tooth) and how severe (crack_depth_m,
 # spall_depth_m, pitting_count, chip_length_m, ...; docs/datasets.md). Every class covers the
 # same operating points and draws the sensor part and noise seed, so that a classifier has to
@@ -29,7 +29,7 @@
 #
 # The speed fluctuation runs the general RK4 (the fast integrator needs a constant speed): a
 # run costs several times more than at steady speed (docs/design/nuisances.md, Cost).
-# Size: 6 classes x 3 speeds x 2 loads x 2 repeats = 72 runs x 2 s.
+# Size: 7 classes x 3 speeds x 2 loads x 2 repeats = 84 runs x 2 s.
 name: multi_fault
 seed: 2027
 duration_s: 2.0
@@ -101,4 +101,15 @@ groups:
       load_torque_nm: [40.0, 80.0]
       missing_tooth.tooth: [0]
     random:
+      sensor: {choice: [adxl1002, iis3dwb]}
+  - label: eccentricity
+    repeats: 2
+    grid:
+      driver_speed_rpm: [1000.0, 2000.0, 2500.0]
+      load_torque_nm: [40.0, 80.0]
+    random:
+      # 10 to 50 um of run-out: from a well-centred gear to a loose fit on its shaft (the
+      # model caps it at a tenth of the module, 0.2 mm).
+      eccentricity.driven_m: {uniform: [0.00001, 0.00005]}
+      eccentricity.driven_phase_rad: {uniform: [0.0, 6.283]}
       sensor: {choice: [adxl1002, iis3dwb]}

@@ -239,9 +239,10 @@ fn a_fixed_seed_parameter_gives_every_run_the_same_noise_seed() {
 
 #[test]
 fn the_multi_fault_spec_is_class_balanced_and_valid() {
-    // launch_configs/dataset_faults.yaml: six classes (healthy, crack and the four faults of
-    // docs/design/faults.md) with the same number of runs; every run's configuration is valid
-    // (each fault fits on its tooth) and carries exactly its class's fault.
+    // launch_configs/dataset_faults.yaml: seven classes (healthy, crack, the four tooth faults
+    // and the eccentricity of docs/design/faults.md) with the same number of runs; every run's
+    // configuration is valid (each fault fits on its tooth) and carries exactly its class's
+    // fault.
     let text = include_str!("../../../../launch_configs/dataset_faults.yaml");
     let spec = DatasetSpec::parse(text).unwrap();
     let mut per_label = std::collections::BTreeMap::new();
@@ -251,6 +252,9 @@ fn the_multi_fault_spec_is_class_balanced_and_valid() {
         if config.crack.depth_m > 0.0 {
             active.push("crack");
         }
+        if !config.faults.eccentricity.is_zero() {
+            active.push("eccentricity");
+        }
         let expected: Vec<&str> = match run.label.as_str() {
             "healthy" => vec![],
             label => vec![label],
@@ -258,7 +262,7 @@ fn the_multi_fault_spec_is_class_balanced_and_valid() {
         assert_eq!(active, expected, "run {} ({})", run.index, run.label);
         *per_label.entry(run.label.clone()).or_insert(0u64) += 1;
     }
-    assert_eq!(per_label.len(), 6, "{per_label:?}");
+    assert_eq!(per_label.len(), 7, "{per_label:?}");
     let counts: Vec<u64> = per_label.values().copied().collect();
     assert!(counts.iter().all(|&c| c == counts[0]), "{per_label:?}");
 }
