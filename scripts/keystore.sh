@@ -181,8 +181,8 @@ EOF
 topics_xml() {
     local t
     for t in imu/data_raw vibration driven/imu/data_raw driven/vibration fault_features \
-        ground_truth spectrum crack_depth load_torque /diagnostics /clock /rosout \
-        /parameter_events "${extra[@]}"; do
+        ground_truth spectrum crack_depth load_torque spall_depth chip_length /diagnostics \
+        /clock /rosout /parameter_events "${extra[@]}"; do
         printf '                        <topic>rt%s</topic>\n' "$(fqn "$t")"
     done
     printf '                        <topic>ros_discovery_info</topic>\n'
