@@ -68,7 +68,12 @@ def test_soak_pause_is_reported_and_the_node_keeps_its_schedule(figures):
     assert "(factor 1.000)" in figures["summary"] or "(factor 0.99" in figures["summary"], figures["summary"]
 
 
-@pytest.mark.xfail(strict=True, reason="known defect, docs/node.md 'Soak': RSS steps up at each "
-                   "flood and ramps with the stalled reader's 8192-sample window; not yet flat")
+# Not strict: since the RustDDS pending-GAP fix (vendor/README.md) the 2-minute run is flat in
+# some runs (CI, quiet machine, December 2026) and not in others (+12 to +25 MiB under load:
+# floods kept by glibc, the stalled reader's window), docs/node.md "Soak". The figures are
+# printed either way; make it strict again once it is flat every time.
+@pytest.mark.xfail(strict=False, reason="known defect, docs/node.md 'Soak': RSS steps up at "
+                   "floods (glibc keeps it) and ramps with the stalled reader's 8192-sample "
+                   "window; flat in some runs only")
 def test_soak_memory_is_flat(figures):
     assert figures["rss_mib"]["growth_first_to_last_quarter"] < 4.0, figures["rss_series_mib"]
