@@ -170,13 +170,6 @@ fn write_file(
     written: &mut Vec<PathBuf>,
     body: impl FnOnce(&mut dyn Write) -> std::io::Result<()>,
 ) -> Result<(), FaultFiguresCommandError> {
-    let wrap = |source| FaultFiguresCommandError::Write {
-        path: path.display().to_string(),
-        source,
-    };
-    let mut file = std::io::BufWriter::new(std::fs::File::create(path).map_err(wrap)?);
-    body(&mut file).map_err(wrap)?;
-    file.flush().map_err(wrap)?;
-    written.push(path.to_owned());
-    Ok(())
+    super::output_file::write_recorded(path, written, body)
+        .map_err(|(path, source)| FaultFiguresCommandError::Write { path, source })
 }

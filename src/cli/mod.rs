@@ -9,6 +9,7 @@ pub mod error;
 pub mod fault_figures;
 pub mod features;
 pub mod node;
+mod output_file;
 pub mod reproduce;
 pub mod scenario;
 pub mod simulate;
