@@ -78,6 +78,18 @@ def built(relative, override_env=None):
     return path
 
 
+
+def generate_dataset(root, spec_text):
+    """Runs `gearbox_sim dataset` (release build) on SPEC_TEXT under ROOT; returns its --out."""
+    spec = root / "spec.yaml"
+    spec.write_text(spec_text)
+    out = root / "out"
+    result = subprocess.run([str(built("gearbox_sim", "GEARBOX_SIM_BIN")), "dataset", "--spec",
+                             str(spec), "--out", str(out), "--jobs", "2"],
+                            capture_output=True, text=True)
+    assert result.returncode == 0, result.stderr
+    return out
+
 _domain_ids = itertools.count(11)
 
 

@@ -12,7 +12,6 @@ the manifest's counts and hashes match the files; a bag per run reads with rosba
 import hashlib
 import json
 import math
-import subprocess
 from pathlib import Path
 
 import numpy as np
@@ -21,7 +20,7 @@ import pytest
 from rosbags.highlevel import AnyReader
 from rosbags.typesys import Stores, get_typestore
 
-from conftest import built
+from conftest import generate_dataset
 from test_bags import embedded_types
 
 REPO = Path(__file__).resolve().parents[2]
@@ -51,19 +50,9 @@ groups:
 """
 
 
-def binary():
-    return built("gearbox_sim", "GEARBOX_SIM_BIN")
-
-
 @pytest.fixture(scope="module")
 def dataset(tmp_path_factory):
-    root = tmp_path_factory.mktemp("dataset")
-    spec = root / "spec.yaml"
-    spec.write_text(SPEC)
-    out = root / "out"
-    result = subprocess.run([str(binary()), "dataset", "--spec", str(spec), "--out", str(out),
-                             "--jobs", "2"], capture_output=True, text=True)
-    assert result.returncode == 0, result.stderr
+    out = generate_dataset(tmp_path_factory.mktemp("dataset"), SPEC)
     # A stray temporary file, as a killed writer leaves one: readers must skip it.
     (out / "features" / ".run-00000009.parquet.123.tmp").write_bytes(b"partial")
     return out

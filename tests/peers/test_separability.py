@@ -16,7 +16,7 @@ from pathlib import Path
 import pyarrow.parquet as pq
 import pytest
 
-from conftest import built
+from conftest import generate_dataset
 
 REPO = Path(__file__).resolve().parents[2]
 SCRIPT = REPO / "scripts" / "separability.py"
@@ -49,19 +49,9 @@ groups:
 """
 
 
-def binary():
-    return built("gearbox_sim", "GEARBOX_SIM_BIN")
-
-
 @pytest.fixture(scope="module")
 def dataset(tmp_path_factory):
-    root = tmp_path_factory.mktemp("separability")
-    spec = root / "spec.yaml"
-    spec.write_text(SPEC)
-    out = root / "out"
-    result = subprocess.run([str(binary()), "dataset", "--spec", str(spec), "--out", str(out),
-                             "--jobs", "2"], capture_output=True, text=True)
-    assert result.returncode == 0, result.stderr
+    out = generate_dataset(tmp_path_factory.mktemp("separability"), SPEC)
     return out
 
 
