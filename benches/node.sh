@@ -4,7 +4,9 @@
 # (tests/run_all.sh makes it). Prints the figures quoted in docs/figures.md ("The node").
 set -euo pipefail
 cd "$(dirname "$0")/.."
-cargo build --locked --release --bin gearbox_sim
+# The same build as CI's (tests/run_all.sh): building the binary alone selects other features
+# of the shared dependencies and rebuilds them all.
+cargo build --locked --release -p gearbox_sim -p gearbox_sim_ros --bins --examples
 # The binary of this build (CARGO_TARGET_DIR respected) and the peer venv (PEER_PYTHON overrides).
 export GEARBOX_NODE_BIN="${GEARBOX_NODE_BIN:-${CARGO_TARGET_DIR:-target}/release/gearbox_sim}"
 exec tests/peers/netns.sh "${PEER_PYTHON:-target/peer-venv/bin/python}" benches/node_bench.py

@@ -5,6 +5,7 @@
 //!   start-up values from `--params-file` and `-p`, and the checks of run-time changes.
 //! - [`pacing`]: the scheduler's arithmetic (deadlines against one absolute start instant,
 //!   lateness statistics), pure.
+//! - [`heap`]: freed heap pages returned to the system while the node runs (glibc).
 //! - [`inputs`]: screening of the input topics and a rate limit for rejection logs, pure.
 //! - [`publishers`]: the ROS publishers of the topic catalogue, one sink of topic messages.
 //! - [`run`]: the I/O loop on [`crate::ros::RosNode`], publishing what [`crate::topics`] builds.
@@ -16,6 +17,7 @@
 //! after they arrive; a value set this way replaces that input's profile (crack growth, torque
 //! steps) for the rest of the run.
 
+pub mod heap;
 pub mod inputs;
 pub mod pacing;
 pub mod params;

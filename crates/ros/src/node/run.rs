@@ -423,6 +423,11 @@ pub fn run(args: &RosArgs, options: &RunOptions) -> Result<RunSummary, NodeRunEr
         })
         .detach();
 
+    // Freed heap back to the system while the node runs (floods would otherwise leave RSS
+    // at their high-water mark, docs/node.md "Soak"). Stops when dropped at the end of `run`.
+    let _heap_trimmer = super::heap::HeapTrimmer::start(super::heap::TRIM_PERIOD)
+        .map_err(|e| NodeRunError::Thread(e.to_string()))?;
+
     // Step 4: the simulation on its own thread.
     let status = Arc::new(Mutex::new(SimulatorStatus {
         realtime_factor_target: realtime_factor,

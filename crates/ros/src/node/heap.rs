@@ -1,0 +1,112 @@
+//! Returning freed heap memory to the operating system while the node runs.
+//!
+//! glibc's allocator keeps the pages of freed blocks that lie below the top of an arena, and
+//! the node's threads (the DDS event loop above all) each allocate from arenas of their own.
+//! A burst that allocates and frees tens of MiB (an input flood: four publishers' samples in
+//! the DDS receive path; a renewed reliable publisher's retained samples) therefore leaves the
+//! process's RSS at the burst's high-water mark, although heaptrack shows the heap itself back
+//! at its size before (docs/node.md "Soak"). `MALLOC_ARENA_MAX=1` and the trim/mmap threshold
+//! tunables did not change that; `malloc_trim(0)` does: since glibc 2.8 it walks every arena and
+//! returns the whole free pages inside them too (`madvise(MADV_DONTNEED)`), not only the top.
+//!
+//! The [`HeapTrimmer`] calls it on a thread of its own every [`TRIM_PERIOD`]: a trim takes the
+//! arenas' locks in turn for about a millisecond (measured by the soak bench), which the other
+//! threads then wait for at most once per period, far below a 10 ms batch. On other C
+//! libraries the trimmer does nothing.
+
+use std::sync::mpsc::{self, RecvTimeoutError, Sender};
+use std::thread::JoinHandle;
+use std::time::Duration;
+
+/// How often the node returns freed heap pages (a tenth of the soak bench's RSS period).
+pub const TRIM_PERIOD: Duration = Duration::from_secs(1);
+
+/// Returns the allocator's free pages to the operating system; whether any were returned.
+pub fn release_free_heap() -> bool {
+    #[cfg(all(target_os = "linux", target_env = "gnu"))]
+    {
+        // SAFETY: malloc_trim only takes the allocator's own locks; 0 keeps no padding.
+        unsafe { libc::malloc_trim(0) != 0 }
+    }
+    #[cfg(not(all(target_os = "linux", target_env = "gnu")))]
+    {
+        false
+    }
+}
+
+/// A thread that calls [`release_free_heap`] every `period` until dropped.
+pub struct HeapTrimmer {
+    stop: Option<Sender<()>>,
+    thread: Option<JoinHandle<()>>,
+}
+
+impl HeapTrimmer {
+    /// Starts the thread (named `heap-trim`).
+    pub fn start(period: Duration) -> std::io::Result<Self> {
+        let (stop, stopped) = mpsc::channel::<()>();
+        let thread = std::thread::Builder::new()
+            .name("heap-trim".into())
+            .spawn(move || {
+                while let Err(RecvTimeoutError::Timeout) = stopped.recv_timeout(period) {
+                    release_free_heap();
+                }
+            })?;
+        Ok(Self {
+            stop: Some(stop),
+            thread: Some(thread),
+        })
+    }
+}
+
+impl Drop for HeapTrimmer {
+    fn drop(&mut self) {
+        // Dropping the sender wakes the thread at once (Disconnected).
+        drop(self.stop.take());
+        if let Some(thread) = self.thread.take() {
+            let _ = thread.join();
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_trimmer_stops_at_once_when_dropped() {
+        let trimmer = HeapTrimmer::start(Duration::from_secs(3600)).unwrap();
+        let t0 = std::time::Instant::now();
+        drop(trimmer);
+        // Not a timing test of the trim: a trimmer that waited out its period would take an hour.
+        assert!(t0.elapsed() < Duration::from_secs(60));
+    }
+
+    #[cfg(all(target_os = "linux", target_env = "gnu"))]
+    #[test]
+    fn freed_blocks_below_the_top_are_returned() {
+        // 64 MiB in 1 KiB blocks (below glibc's mmap threshold, so on the arena), then every
+        // block freed but the last, which pins the arena's top: glibc's automatic trim cannot
+        // shrink the heap, malloc_trim(0) can (the pages in the middle).
+        fn rss_kib() -> u64 {
+            let status = std::fs::read_to_string("/proc/self/status").unwrap();
+            let line = status.lines().find(|l| l.starts_with("VmRSS:")).unwrap();
+            line.split_whitespace().nth(1).unwrap().parse().unwrap()
+        }
+        let worker = std::thread::spawn(|| {
+            let mut blocks: Vec<Vec<u8>> =
+                (0..65536).map(|i| vec![(i % 251) as u8; 1024]).collect();
+            let pin = blocks.pop().unwrap();
+            let before_free = rss_kib();
+            drop(blocks);
+            release_free_heap();
+            let after_trim = rss_kib();
+            drop(pin);
+            (before_free, after_trim)
+        });
+        let (before_free, after_trim) = worker.join().unwrap();
+        assert!(
+            before_free.saturating_sub(after_trim) > 32 * 1024,
+            "RSS {before_free} KiB with the blocks, {after_trim} KiB after the trim"
+        );
+    }
+}
