@@ -50,21 +50,48 @@ pub fn ros_qos(profile: &recording::QosProfile) -> ros2_client::QosProfile {
         .history(history)
 }
 
+/// How long a paced reliable publisher's send window lasts at its topic's rate, s: what a
+/// reliable subscriber that stopped reading makes the node hold (docs/node.md "Soak").
+pub const RELIABLE_WINDOW_S: f64 = 10.0;
+
+/// The smallest send window of a paced reliable publisher, samples (slow topics: 16 s of
+/// `/diagnostics` at 1 Hz). A reader that acknowledges lags by a heartbeat (0.1 to 1 s).
+pub const MIN_RELIABLE_WINDOW: usize = 16;
+
+/// RustDDS's window when none is set, samples (`DEFAULT_WRITER_MAX_SAMPLES`).
+pub const MAX_RELIABLE_WINDOW: usize = 8192;
+
+/// The send window of a paced reliable publisher whose topic has one message every
+/// `period_s` (`None`: not known, e.g. features at a speed-dependent window rate):
+/// [`RELIABLE_WINDOW_S`] of messages within [`MIN_RELIABLE_WINDOW`]..=[`MAX_RELIABLE_WINDOW`].
+pub fn reliable_window(period_s: Option<f64>) -> usize {
+    match period_s {
+        Some(p) if p.is_finite() && p > 0.0 => ((RELIABLE_WINDOW_S / p).ceil() as usize)
+            .clamp(MIN_RELIABLE_WINDOW, MAX_RELIABLE_WINDOW),
+        _ => MIN_RELIABLE_WINDOW,
+    }
+}
+
 /// The profile a publisher gets for `delivery`: paced runs never wait for a full reliable send
 /// window (`WhenFull::Fail`), so a reliable subscriber that stops acknowledging cannot hold up
-/// the publishing loop; the message is dropped and counted instead. (ros2-client's default
-/// waits 100 ms per publication, and RustDDS retains every unacknowledged sample of a
-/// reliable writer, whatever its keep-last depth, up to a window of 8192: a subscriber that
-/// stops reading then stalls every publication on its topic, docs/node.md "Soak".) Unpaced
-/// runs await the back-pressure (`async_publish`), their pace being the subscribers'.
+/// the publishing loop; the message is dropped and counted instead, and the window is
+/// `window` samples. (ros2-client's default waits 100 ms per publication, and RustDDS retains
+/// every unacknowledged sample of a reliable writer, whatever its keep-last depth, up to a
+/// window of 8192 by default: a subscriber that stops reading then stalls every publication
+/// on its topic, and its samples pile up for 8192 messages, over two hours of `/diagnostics`,
+/// docs/node.md "Soak".) Unpaced runs await the back-pressure (`async_publish`), their pace
+/// being the subscribers', with RustDDS's window.
 pub fn never_waits_when_paced(
     qos: ros2_client::QosProfile,
     delivery: Delivery,
+    window: usize,
 ) -> ros2_client::QosProfile {
     match (qos.reliability, delivery) {
-        (Reliability::Reliable { .. }, Delivery::Paced) => qos.reliability(Reliability::Reliable {
-            when_full: WhenFull::Fail,
-        }),
+        (Reliability::Reliable { .. }, Delivery::Paced) => qos
+            .reliability(Reliability::Reliable {
+                when_full: WhenFull::Fail,
+            })
+            .max_samples(Some(window)),
         _ => qos,
     }
 }
@@ -87,6 +114,36 @@ pub struct RosPublishers {
     clock: Option<Publisher<Clock>>,
     spectrum: Option<Publisher<GearSpectrum>>,
     delivery: Delivery,
+    /// Period of `ground_truth` and of `/diagnostics`, s (their paced send windows).
+    periods_s: MessagePeriods,
+}
+
+/// The periods of the topics whose rate the node sets, s (the paced send windows,
+/// [`reliable_window`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct MessagePeriods {
+    /// `ground_truth`'s period, s.
+    pub ground_truth_s: f64,
+    /// `/diagnostics`' period, s.
+    pub diagnostics_s: f64,
+}
+
+impl MessagePeriods {
+    /// Of the topic settings.
+    pub fn of(settings: &crate::topics::TopicSettings) -> Self {
+        Self {
+            ground_truth_s: settings.ground_truth_period_s,
+            diagnostics_s: settings.diagnostics_period_s,
+        }
+    }
+
+    fn period_s(&self, id: TopicId) -> Option<f64> {
+        match id {
+            TopicId::GroundTruth => Some(self.ground_truth_s),
+            TopicId::Diagnostics => Some(self.diagnostics_s),
+            _ => None,
+        }
+    }
 }
 
 impl RosPublishers {
@@ -98,6 +155,7 @@ impl RosPublishers {
         fitted: [bool; 2],
         with_clock: bool,
         delivery: Delivery,
+        periods_s: MessagePeriods,
     ) -> Result<Self, RosNodeError> {
         let mut publishers = Self {
             imu: [None, None],
@@ -108,6 +166,7 @@ impl RosPublishers {
             clock: None,
             spectrum: None,
             delivery,
+            periods_s,
         };
         let present: Vec<TopicId> = TopicId::present(fitted, with_clock).collect();
         let (sensor_topics, others): (Vec<TopicId>, Vec<TopicId>) =
@@ -144,7 +203,11 @@ impl RosPublishers {
 
     /// Creates (or replaces) the publisher of `id`.
     fn open(&mut self, node: &mut RosNode, id: TopicId) -> Result<(), RosNodeError> {
-        let qos = never_waits_when_paced(ros_qos(&id.offered_qos(self.delivery)), self.delivery);
+        let qos = never_waits_when_paced(
+            ros_qos(&id.offered_qos(self.delivery)),
+            self.delivery,
+            reliable_window(self.periods_s.period_s(id)),
+        );
         let name = id.name();
         let type_name = message_type_name(id.type_name());
         match id {
@@ -177,11 +240,12 @@ impl RosPublishers {
     }
 
     /// Replaces the publisher of `id` by a new DDS writer on the same topic. RustDDS keeps
-    /// every sample a matched reliable reader has not acknowledged (up to 8192), whatever the
-    /// keep-last depth, and refuses new ones when that window is full: one subscriber that
-    /// stopped reading would silence the topic for every other subscriber. A new writer
-    /// starts with an empty window (the stalled reader matches it too, and fills it again
-    /// only after another 8192 samples); the old one, with the samples it held, is dropped.
+    /// every sample a matched reliable reader has not acknowledged (up to the window,
+    /// [`reliable_window`]), whatever the keep-last depth, and refuses new ones when that
+    /// window is full: one subscriber that stopped reading would silence the topic for every
+    /// other subscriber. A new writer starts with an empty window (the stalled reader matches
+    /// it too, and fills it again after another window); the old one, with the samples it
+    /// held, is dropped.
     pub fn renew(&mut self, node: &mut RosNode, id: TopicId) -> Result<(), RosNodeError> {
         self.open(node, id)
     }
@@ -259,7 +323,11 @@ mod tests {
     #[test]
     fn paced_reliable_publishers_never_wait() {
         let paced = |id: TopicId| {
-            never_waits_when_paced(ros_qos(&id.offered_qos(Delivery::Paced)), Delivery::Paced)
+            never_waits_when_paced(
+                ros_qos(&id.offered_qos(Delivery::Paced)),
+                Delivery::Paced,
+                100,
+            )
         };
         for id in [
             TopicId::GroundTruth,
@@ -274,13 +342,32 @@ mod tests {
                 "{id:?}"
             );
             assert_eq!(paced(id).history, qos::RELIABLE_DEFAULT.history);
+            assert_eq!(paced(id).max_samples, Some(100), "{id:?}");
         }
         assert_eq!(paced(TopicId::DriverImu), qos::SENSOR_DATA);
         let unpaced = ros_qos(&TopicId::GroundTruth.offered_qos(Delivery::Unpaced));
         assert_eq!(
-            never_waits_when_paced(unpaced.clone(), Delivery::Unpaced),
+            never_waits_when_paced(unpaced.clone(), Delivery::Unpaced, 100),
             unpaced
         );
+    }
+
+    /// A stalled reliable reader holds at most the window: 10 s of messages at the topic's
+    /// rate, at least 16, at most RustDDS's default 8192; the window reaches RustDDS's writer
+    /// as ResourceLimits `max_samples` (vendor/README.md, ros2-client patch).
+    #[test]
+    fn paced_send_windows_last_ten_seconds_of_messages() {
+        assert_eq!(reliable_window(Some(0.01)), 1000); // ground_truth at its default
+        assert_eq!(reliable_window(Some(1.0)), MIN_RELIABLE_WINDOW); // /diagnostics
+        assert_eq!(reliable_window(Some(1e-4)), MAX_RELIABLE_WINDOW);
+        assert_eq!(reliable_window(None), MIN_RELIABLE_WINDOW);
+        assert_eq!(reliable_window(Some(f64::NAN)), MIN_RELIABLE_WINDOW);
+        let periods = MessagePeriods::of(&crate::topics::TopicSettings::default());
+        assert_eq!(periods.period_s(TopicId::GroundTruth), Some(0.01));
+        assert_eq!(periods.period_s(TopicId::Features), None);
+        let dds: ros2_client::ros2::QosPolicies =
+            (&never_waits_when_paced(qos::RELIABLE_DEFAULT, Delivery::Paced, 1000)).into();
+        assert_eq!(dds.resource_limits().map(|rl| rl.max_samples), Some(1000));
     }
 
     #[test]

@@ -357,7 +357,13 @@ pub fn run(args: &RosArgs, options: &RunOptions) -> Result<RunSummary, NodeRunEr
         Delivery::Paced
     };
     let fitted = [GearSide::Driver, GearSide::Driven].map(|side| engine.sensor(side).is_some());
-    let mut publishers = RosPublishers::create(&mut node, fitted, sim_time, delivery)?;
+    let mut publishers = RosPublishers::create(
+        &mut node,
+        fitted,
+        sim_time,
+        delivery,
+        super::publishers::MessagePeriods::of(&settings),
+    )?;
     let layout = TopicBagLayout {
         fitted,
         with_clock: sim_time,
