@@ -49,18 +49,21 @@ fn parameter_specs() -> Vec<ParameterSpec> {
             name: "rate_hz".into(),
             initial: ParameterValue::Double(100.0),
             read_only: true,
+            refused_after_start: false,
             description: "Rate of the counter and /clock, Hz".into(),
         },
         ParameterSpec {
             name: "gain".into(),
             initial: ParameterValue::Double(1.0),
             read_only: false,
+            refused_after_start: false,
             description: "Factor applied to echoed values".into(),
         },
         ParameterSpec {
             name: "label".into(),
             initial: ParameterValue::String("demo".into()),
             read_only: false,
+            refused_after_start: false,
             description: "Free text".into(),
         },
     ]

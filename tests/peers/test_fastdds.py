@@ -347,8 +347,21 @@ def test_fastdds_parameter_services_framed_as_rmw_fastrtps(spawn, node_binary, f
 
     types = peer.call(f"types {node} crack_depth_m gear.driver_teeth hardware_id")["data"]["types"]
     assert types == [3, 2, 4]
-    described = peer.call(f"describe {node} crack_depth_m gear.driver_teeth")["data"]["descriptors"]
-    assert [(d["name"], d["type"]) for d in described] == [("crack_depth_m", 3), ("gear.driver_teeth", 2)]
+    names = ["crack_depth_m", "gear.driver_teeth", "realtime_factor"]
+    described = peer.call(f"describe {node} {' '.join(names)}")["data"]["descriptors"]
+    assert [(d["name"], d["type"]) for d in described] == list(zip(names, [3, 2, 3]))
+    # Description and read-only flag as `gearbox_sim params` lists them (ros2-client answered a
+    # placeholder and read_only false before its patch 2, vendor/README.md).
+    listed = {}
+    for row in subprocess.run([str(node_binary), "params"], capture_output=True, text=True,
+                              check=True).stdout.splitlines():
+        cells = [c.strip() for c in row.strip().strip("|").split("|")]
+        if len(cells) == 5 and cells[0].startswith("`"):
+            listed[cells[0].strip("`")] = (cells[3] == "start-up only",
+                                           cells[4].removesuffix(" (node only)"))
+    for d in described:
+        assert (bool(d["read_only"]), d["description"]) == listed[d["name"]], d
+    assert [bool(d["read_only"]) for d in described] == [False, True, True]
 
     # Sequence numbers go up per request, and each reply names its own.
     first_set = peer.call(f"set {node} load_torque_nm double 70.0")

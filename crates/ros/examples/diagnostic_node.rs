@@ -42,6 +42,7 @@ fn double(name: &str, initial: f64, description: &str) -> ParameterSpec {
         name: name.into(),
         initial: ParameterValue::Double(initial),
         read_only: true,
+        refused_after_start: false,
         description: description.into(),
     }
 }
@@ -54,6 +55,7 @@ fn parameter_specs() -> Vec<ParameterSpec> {
             name: "window_revolutions".into(),
             initial: ParameterValue::Integer(32),
             read_only: true,
+            refused_after_start: false,
             description: "Feature window, revolutions of the cracked gear".into(),
         },
         double("fm4_warn", t.fm4_warn, "FM4 for WARN"),
@@ -64,12 +66,14 @@ fn parameter_specs() -> Vec<ParameterSpec> {
             name: "status_name".into(),
             initial: ParameterValue::String(String::new()),
             read_only: true,
+            refused_after_start: false,
             description: "Name of the status (empty: \"<node name>: gear mesh\")".into(),
         },
         ParameterSpec {
             name: "hardware_id".into(),
             initial: ParameterValue::String("gearbox".into()),
             read_only: true,
+            refused_after_start: false,
             description: "hardware_id of the status".into(),
         },
     ]

@@ -527,19 +527,25 @@ impl NodeSetup {
     /// Every parameter the node declares (the gearbox's, then the node's) with its value;
     /// `use_sim_time` is declared by [`crate::ros::RosNode`] itself.
     pub fn parameter_specs(&self) -> Vec<ParameterSpec> {
-        fn declare<T>(p: &ParamSpec<T>, target: &T) -> ParameterSpec {
+        // Start-up-only parameters, and engine parameters the running simulation does not
+        // take, are refused by `check_runtime_change` with the node's own reason.
+        fn declare<T>(p: &ParamSpec<T>, target: &T, engine: bool) -> ParameterSpec {
             ParameterSpec {
                 name: p.name.to_string(),
                 initial: to_ros_value(&as_declared(p.kind, p.get(target))),
                 read_only: false,
+                refused_after_start: p.mutability == Mutability::StartupOnly
+                    || (engine && !ENGINE_RUNTIME_PARAMETERS.contains(&p.name)),
                 description: p.description.to_string(),
             }
         }
         let gearbox = PARAMETERS
             .iter()
             .filter(|p| p.name != USE_SIM_TIME)
-            .map(|p| declare(p, &self.gearbox));
-        let node = NODE_PARAMETERS.iter().map(|p| declare(p, &self.node));
+            .map(|p| declare(p, &self.gearbox, true));
+        let node = NODE_PARAMETERS
+            .iter()
+            .map(|p| declare(p, &self.node, false));
         gearbox.chain(node).collect()
     }
 

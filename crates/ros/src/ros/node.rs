@@ -136,6 +136,10 @@ pub struct ParameterSpec {
     pub initial: ParameterValue,
     /// If true, only overrides at start-up may set it; `ros2 param set` is refused.
     pub read_only: bool,
+    /// The application's validator refuses every set after start-up, with a reason of its own
+    /// (unlike `read_only`, which the node enforces with rclcpp's reason);
+    /// `describe_parameters` reports such a parameter read-only too.
+    pub refused_after_start: bool,
     /// Human-readable description.
     pub description: String,
 }
@@ -444,6 +448,19 @@ impl RosNode {
             .new_node(ros_name, options)
             .map_err(|e| create_error("node", e))?;
         started.store(true, Ordering::SeqCst);
+        // What `ros2 param describe` shows (ros2-client answers a placeholder otherwise,
+        // vendor/README.md ros2-client patch 2).
+        for spec in &specs {
+            node.set_parameter_descriptor(ros2_client::parameters::ParameterDescriptor {
+                name: spec.name.clone(),
+                param_type: spec.initial.to_parameter_type(),
+                description: spec.description.clone(),
+                additional_constraints: String::new(),
+                read_only: spec.read_only || spec.refused_after_start,
+                dynamic_typing: false,
+                range: ros2_client::parameters::NumericRange::NotSpecified,
+            });
+        }
 
         let logger_name = logger_name(&node_name, &namespace);
         let logger = RosLogger {
@@ -512,9 +529,8 @@ impl RosNode {
         self.changes.clone()
     }
 
-    /// The declared parameters with their descriptions and read-only flags. ros2-client's
-    /// `describe_parameters` service does not report these (it answers a placeholder
-    /// description and `read_only: false`); read-only is still enforced on every set.
+    /// The declared parameters with their descriptions and read-only flags (what the
+    /// `describe_parameters` service answers too); read-only is enforced on every set.
     pub fn parameter_specs(&self) -> &[ParameterSpec] {
         &self.specs
     }
@@ -614,6 +630,7 @@ mod tests {
             name: name.into(),
             initial,
             read_only: false,
+            refused_after_start: false,
             description: String::new(),
         }
     }
