@@ -238,8 +238,8 @@ def run(duration_s=3600.0, rss_period_s=10.0, churn_period_s=4.0, flood_s=3.0, p
     rss = []
     statuses = []  # (t_s, simulator values)
     truths = []
-    # The pause comes last (15 s before the end): after it RustDDS delivers nothing more to the
-    # peers (docs/node.md "Soak"), so everything else is measured before it.
+    # The pause comes last (15 s before the end), so the rates and the churn up to it are not
+    # mixed with the backlog it leaves; what is delivered after it is measured apart.
     events = {"flood": [duration_s / 4, 5 * duration_s / 8],
               "pause": duration_s - pause_s - 15.0 if pause_s > 0 else None}
     before_pause = {}
@@ -292,9 +292,13 @@ def run(duration_s=3600.0, rss_period_s=10.0, churn_period_s=4.0, flood_s=3.0, p
         with steady.lock:
             behind = [(w, b) for w, b in steady.imu_behind_s if w >= resumed]
         recovered = next((w - resumed for w, b in behind if b < 0.05), None)
-        counts_now, _ = steady.snapshot()
+        counts_now, latest_now = steady.snapshot()
         pause_fig_extra = {
             "steady_samples_after_resume": sum(counts_now) - sum(pause["counts_before"]),
+            # The topics whose newest sample at a steady subscriber is stamped after SIGCONT.
+            "steady_topics_fresh_after_resume": sorted(
+                kind for kind, sample in latest_now.items()
+                if nanos(sample.header.stamp) * 1e-9 > resumed),
             "churned_after_resume_saw_data": churned["saw_data"] - before_pause["churn"]["saw_data"],
             "churned_after_resume": churned["joined"] - before_pause["churn"]["joined"],
         }

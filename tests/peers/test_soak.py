@@ -60,12 +60,18 @@ def test_soak_floods_are_counted_and_never_reach_the_labels(figures):
     assert figures["ground_truth_outside_valid_inputs"] == 0
 
 
-def test_soak_pause_is_reported_and_the_node_keeps_its_schedule(figures):
+def test_soak_pause_is_reported_and_delivery_resumes(figures):
     # SIGSTOP 5 s near the end: the node reports the lateness, publishes its backlog late and
-    # is back on its schedule (its stop summary). What RustDDS then delivers to the peers is
-    # recorded, not asserted (docs/node.md "Soak": known defect).
+    # is back on its schedule (its stop summary); its participant delivers again: every steady
+    # subscriber's topic has samples stamped after SIGCONT and the subscribers that joined
+    # after the pause saw data (docs/node.md "Soak"; vendor/README.md patch 2).
     assert figures["max_lateness_s_in_summary"] >= 4.0, figures["summary"]
     assert "(factor 1.000)" in figures["summary"] or "(factor 0.99" in figures["summary"], figures["summary"]
+    pause = figures["pause"]
+    assert sorted(pause["steady_topics_fresh_after_resume"]) == sorted(set(soak.STEADY)), pause
+    assert pause["churned_after_resume"] >= 2, pause
+    assert pause["churned_after_resume_saw_data"] >= pause["churned_after_resume"] - 1, pause
+    assert pause.get("late_messages_added", 0) > 0, pause
 
 
 # Not strict: since the RustDDS pending-GAP fix (vendor/README.md) the 2-minute run is flat in
