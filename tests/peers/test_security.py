@@ -15,8 +15,10 @@ orientation_covariance row [-1.0, 0, ...] that REP-145 prescribes); an unsecured
 control that the same capture does find them.
 """
 
+import fnmatch
 import json
 import shutil
+import xml.etree.ElementTree as ET
 import socket
 import subprocess
 import struct
@@ -24,6 +26,11 @@ import threading
 import time
 
 import pytest
+from cyclonedds.builtin import (
+    BuiltinDataReader,
+    BuiltinTopicDcpsPublication,
+    BuiltinTopicDcpsSubscription,
+)
 from cyclonedds.domain import DomainParticipant
 from cyclonedds.internal import InvalidSample
 from cyclonedds.pub import DataWriter
@@ -366,3 +373,93 @@ def test_permissive_with_a_missing_keystore_runs_unsecured_and_says_so(
     _, err = node.communicate(timeout=20)
     assert "running WITHOUT DDS security" in err, err
     assert f"{missing}/enclaves/gb/gearbox_sim" in err, err
+
+
+# ---- the keystore's permissions and what the node opens -----------------------------------
+
+
+def node_endpoints(dp, seconds_quiet=3.0, timeout_s=30.0):
+    """The DDS topic names of the writers and readers of every other participant on the domain
+    (SEDP, as Cyclone DDS discovers them): ({publications}, {subscriptions}), once no new one
+    has appeared for `seconds_quiet`."""
+    own = str(dp.guid)
+    readers = {
+        "pub": BuiltinDataReader(dp, BuiltinTopicDcpsPublication),
+        "sub": BuiltinDataReader(dp, BuiltinTopicDcpsSubscription),
+    }
+    seen = {"pub": set(), "sub": set()}
+    last_new = time.monotonic()
+    deadline = time.monotonic() + timeout_s
+    while time.monotonic() < deadline:
+        for kind, reader in readers.items():
+            for e in reader.take(N=500):
+                if isinstance(e, InvalidSample) or str(e.participant_key) == own:
+                    continue
+                if e.topic_name not in seen[kind]:
+                    seen[kind].add(e.topic_name)
+                    last_new = time.monotonic()
+        if seen["pub"] and time.monotonic() - last_new > seconds_quiet:
+            break
+        time.sleep(0.1)
+    return seen["pub"], seen["sub"]
+
+
+def allowed_topics(permissions_xml):
+    """The topic expressions the allow rules of a DDS Security permissions document grant:
+    {"publish": [...], "subscribe": [...]}."""
+    root = ET.parse(permissions_xml).getroot()
+    allowed = {"publish": [], "subscribe": []}
+    for rule in root.iter("allow_rule"):
+        for kind in allowed:
+            for section in rule.findall(kind):
+                allowed[kind] += [t.text.strip() for t in section.iter("topic")]
+    return allowed
+
+
+def not_granted(topics, expressions):
+    """The topics no expression matches (DDS Security topic expressions are fnmatch patterns)."""
+    return sorted(t for t in topics if not any(fnmatch.fnmatchcase(t, e) for e in expressions))
+
+
+def test_keystore_permissions_grant_every_topic_and_service_the_node_opens(
+    spawn, node_binary, keystores, domain_id
+):
+    """What the node opens comes from the running node itself (its SEDP announcements, seen
+    by Cyclone DDS), with every optional topic on: the driven sensor, /clock (a real-time
+    factor off 1) and the spectrum; its parameter services and ros2-client's own endpoints
+    (/rosout, /parameter_events, ros_discovery_info) included. keystore.sh's permissions for
+    the node's enclave must allow it to publish each of its writers' topics and subscribe to
+    each of its readers' (an Enforce node refuses to create any other)."""
+    dp = DomainParticipant(domain_id)
+    node = spawn(
+        [node_binary, "--ros-args", "-r", f"__ns:={NAMESPACE}",
+         "-p", "sensor.driven.enabled:=true", "-p", "realtime_factor:=0.5"],
+        rust_env(domain_id),
+    )
+    publications, subscriptions = node_endpoints(dp)
+    assert node.poll() is None, node_log(node)
+    # The oracle saw the node: its writers and readers of every kind are there (topics,
+    # inputs, services, ros2-client's infrastructure).
+    for expected in (f"rt{NAMESPACE}/ground_truth", f"rt{NAMESPACE}/driven/vibration",
+                     "rt/clock", "rt/rosout", "ros_discovery_info"):
+        assert expected in publications, sorted(publications)
+    assert f"rt{NAMESPACE}/crack_depth" in subscriptions, sorted(subscriptions)
+    assert any(t.startswith("rq") for t in subscriptions), sorted(subscriptions)
+    assert any(t.startswith("rr") for t in publications), sorted(publications)
+
+    granted = allowed_topics(keystores["plant"] / "enclaves" / "gb" / "gearbox_sim" /
+                             "permissions.xml")
+    assert not_granted(publications, granted["publish"]) == []
+    assert not_granted(subscriptions, granted["subscribe"]) == []
+
+
+def test_the_permissions_check_finds_a_topic_the_keystore_does_not_grant(tmp_path):
+    """The check above can fail: a permissions document without ground_truth (a keystore.sh
+    that forgot a topic) leaves it ungranted."""
+    make_keystore(tmp_path / "ks", NODE_ENCLAVE)
+    path = tmp_path / "ks" / "enclaves" / "gb" / "gearbox_sim" / "permissions.xml"
+    text = path.read_text()
+    path.write_text(text.replace(f"<topic>rt{NAMESPACE}/ground_truth</topic>", ""))
+    granted = allowed_topics(path)
+    topics = {f"rt{NAMESPACE}/ground_truth", f"rt{NAMESPACE}/vibration"}
+    assert not_granted(topics, granted["publish"]) == [f"rt{NAMESPACE}/ground_truth"]
