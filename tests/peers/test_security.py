@@ -203,10 +203,10 @@ def test_secured_peer_receives_the_topics_may_set_the_crack_depth_and_the_wire_i
     assert got["imu_frame_ids"] == ["imu_link"], got
     assert got["counts"]["vibration"] > 10, got
     assert got["counts"]["fault_features"] >= 1, got
+    assert got["ground_truth"] > 100, got
     assert got["published"] > 10, got
     assert got["errors"] == 0, got
-    # The node obeyed the secured peer (RustDDS delivers no ground_truth to a secured reader:
-    # see test_secured_ground_truth_and_diagnostics_arrive; the node's log says it).
+    # The node obeyed the secured peer (its log says so).
     assert CRACK_SET.format(0.0008) in node_log(node)
 
     # The same traffic on the wire: RTPS packets (the header stays clear), payload encrypted.
@@ -217,23 +217,29 @@ def test_secured_peer_receives_the_topics_may_set_the_crack_depth_and_the_wire_i
     # certificate, CN=/gb/gearbox_sim, and the permissions document as plaintext by design.)
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="RustDDS 0.15.1 security: a secured reader gets no sample of the node's ground_truth "
-    "or /diagnostics writers (reliable, like fault_features, which arrives); docs/security.md",
-)
 def test_secured_ground_truth_and_diagnostics_arrive(
     spawn, node_binary, peer_binary, keystores, domain_id
 ):
+    """Payloads of every length arrive encrypted: a /diagnostics message (strings last) is
+    1018 or 1762 bytes of CDR, not a multiple of 4, so the DATA submessage pads the encrypted
+    payload after its CryptoFooter; RustDDS 0.15.1 dropped every such sample at the reader
+    (vendor/README.md, patch 3). ground_truth ended with a bool until it got its faults list,
+    and went missing the same way."""
     plant = keystores["plant"]
     node = start_node(spawn, node_binary, secured_env(domain_id, plant))
     wait_running(node)
     argv = [peer_binary, "--namespace", NAMESPACE, "--duration-s", PEER_SECONDS,
             "--enclave-dir", plant / "enclaves" / "monitor",
-            "--count", "/diagnostics,diagnostic_msgs/msg/DiagnosticArray,reliable"]
+            "--count", "/diagnostics,diagnostic_msgs/msg/DiagnosticArray,reliable",
+            "--count", "spectrum,gearbox_sim/msg/GearSpectrum,reliable"]
     got = peer_result(spawn(argv, rust_env(domain_id)))
+    # ground_truth every 10 ms and /diagnostics every second for 12 s; loose bounds for the
+    # seconds the handshake takes on two busy cores.
     assert got["imu"] > 100, got
-    assert got["ground_truth"] > 50 and got["counts"]["/diagnostics"] >= 2, got
+    assert got["ground_truth"] > 300 and got["counts"]["/diagnostics"] >= 5, got
+    # And the spectrum: 64 kB, sent in fragments, each encrypted on its own.
+    assert got["counts"]["spectrum"] >= 2, got
+    assert got["errors"] == 0, got
 
 
 def test_unsecured_capture_control_finds_the_plaintext(spawn, node_binary, peer_binary, domain_id):
