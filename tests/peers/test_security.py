@@ -384,7 +384,7 @@ def test_permissive_with_a_missing_keystore_runs_unsecured_and_says_so(
 # ---- the keystore's permissions and what the node opens -----------------------------------
 
 
-def node_endpoints(dp, seconds_quiet=3.0, timeout_s=30.0):
+def node_endpoints(dp, seconds_quiet=5.0, timeout_s=30.0):
     """The DDS topic names of the writers and readers of every other participant on the domain
     (SEDP, as Cyclone DDS discovers them): ({publications}, {subscriptions}), once no new one
     has appeared for `seconds_quiet`."""
