@@ -469,3 +469,43 @@ def test_the_permissions_check_finds_a_topic_the_keystore_does_not_grant(tmp_pat
     granted = allowed_topics(path)
     topics = {f"rt{NAMESPACE}/ground_truth", f"rt{NAMESPACE}/vibration"}
     assert not_granted(topics, granted["publish"]) == [f"rt{NAMESPACE}/ground_truth"]
+
+
+def test_signed_only_payloads_of_every_length_arrive(
+    spawn, node_binary, peer_binary, domain_id, tmp_path
+):
+    """The same with payloads and submessages signed, not encrypted (governance
+    data_protection_kind and metadata_protection_kind SIGN):
+    the decoder finds the CryptoFooter of a /diagnostics payload (not a multiple of 4 long)
+    past the DATA's alignment padding by its MAC (vendor/README.md, patch 3)."""
+    keystore = tmp_path / "signed"
+    make_keystore(keystore, NODE_ENCLAVE, "/monitor")
+    governance = keystore / "enclaves" / "governance.xml"
+    text = governance.read_text()
+    assert "<data_protection_kind>ENCRYPT</data_protection_kind>" in text
+    for kind in ("data", "metadata"):
+        text = text.replace(f"<{kind}_protection_kind>ENCRYPT</{kind}_protection_kind>",
+                            f"<{kind}_protection_kind>SIGN</{kind}_protection_kind>")
+    governance.write_text(text)
+    # Signed again by the permissions CA, as keystore.sh signs it.
+    subprocess.run(
+        ["openssl", "smime", "-sign", "-text", "-md", "sha256", "-in", governance,
+         "-out", keystore / "enclaves" / "governance.p7s",
+         "-signer", keystore / "public" / "permissions_ca.cert.pem",
+         "-inkey", keystore / "private" / "permissions_ca.key.pem"],
+        check=True, capture_output=True,
+    )
+    node = start_node(spawn, node_binary, secured_env(domain_id, keystore))
+    wait_running(node)
+    argv = [peer_binary, "--namespace", NAMESPACE, "--duration-s", PEER_SECONDS,
+            "--enclave-dir", keystore / "enclaves" / "monitor",
+            "--count", "/diagnostics,diagnostic_msgs/msg/DiagnosticArray,reliable"]
+    capture = LoopbackCapture()
+    try:
+        got = peer_result(spawn(argv, rust_env(domain_id)))
+    finally:
+        frames = capture.stop()
+    assert got["imu"] > 100 and got["ground_truth"] > 300, got
+    assert got["counts"]["/diagnostics"] >= 5 and got["errors"] == 0, got
+    # Signed, not encrypted, indeed: the Imu's frame_id travels in clear.
+    assert plaintext_hits(rtps_frames(frames))["imu_frame_id"] > 100
