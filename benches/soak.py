@@ -332,6 +332,29 @@ def run(duration_s=3600.0, rss_period_s=10.0, churn_period_s=4.0, flood_s=3.0, p
         first_q = statistics.fmean(v for _, v in steady_rss[:q])
         last_q = statistics.fmean(v for _, v in steady_rss[-q:])
         figures["rss_mib"]["growth_first_to_last_quarter"] = round((last_q - first_q) / 1024, 2)
+    # Between the events: a flood raises RSS once (its transient heap, partly kept by the
+    # allocator in pages it cannot return); what matters for "flat" is the level and slope
+    # from one event to the next. Each segment starts `settle_s` after a flood (or at the
+    # warm-up) and ends at the next flood or the pause.
+    settle_s = 20.0
+    flood_starts = [t for t, _ in flood_threads]
+    starts = [("warm-up", warmup_s)] + [(f"flood {i + 1}", t + flood_s + settle_s)
+                                        for i, t in enumerate(flood_starts)]
+    stops = flood_starts + ([pause["at_s"]] if pause else []) + [end_t]
+    segments = []
+    for after, a in starts:
+        b = min((e for e in stops if e > a), default=end_t)
+        points = [(t, v) for t, v in rss if a <= t < b and v is not None]
+        if len(points) >= 3:
+            segments.append({"after": after, "from_s": round(a), "to_s": round(b),
+                             "median_mib": round(statistics.median(v for _, v in points) / 1024, 1),
+                             "slope_kib_per_min": round(slope_per_min(points), 1)})
+    figures["rss_mib"]["segments_between_events"] = segments
+    after_floods = [g for g in segments if g["after"].startswith("flood")]
+    if len(after_floods) >= 2:
+        # The level after the last flood against the level after the first one.
+        figures["rss_mib"]["growth_after_first_flood"] = round(
+            after_floods[-1]["median_mib"] - after_floods[0]["median_mib"], 1)
     figures["rss_series_mib"] = [(round(t), round(v / 1024, 1)) for t, v in rss]
     # Rates and churn up to the pause (or the end).
     span_t = before_pause.get("t_s", end_t)

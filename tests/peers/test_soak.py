@@ -4,6 +4,7 @@ tests; one run per module, judged by the tests below. Pass/fail on survival, no 
 flatness and the counts the node must report; never on timing figures (two shared cores).
 """
 
+import statistics
 import sys
 
 import pytest
@@ -74,12 +75,18 @@ def test_soak_pause_is_reported_and_delivery_resumes(figures):
     assert pause.get("late_messages_added", 0) > 0, pause
 
 
-# Not strict: since the RustDDS pending-GAP fix (vendor/README.md) the 2-minute run is flat in
-# some runs (CI, quiet machine, December 2026) and not in others (+12 to +25 MiB under load:
-# floods kept by glibc, the stalled reader's window), docs/node.md "Soak". The figures are
-# printed either way; make it strict again once it is flat every time.
-@pytest.mark.xfail(strict=False, reason="known defect, docs/node.md 'Soak': RSS steps up at "
-                   "floods (glibc keeps it) and ramps with the stalled reader's 8192-sample "
-                   "window; flat in some runs only")
-def test_soak_memory_is_flat(figures):
-    assert figures["rss_mib"]["growth_first_to_last_quarter"] < 4.0, figures["rss_series_mib"]
+def test_soak_memory_after_the_first_flood_grows_less_than_8_mib(figures):
+    # A flood raises RSS (its transient heap; glibc keeps part of the pages). After the first
+    # one, the second flood, the churn, the stalled reader (its windows are 10 s of messages,
+    # vendor/README.md ros2-client patch 1) and the pause added 0 to 4.7 MiB in the 2-minute
+    # runs of December 2026, with the node returning freed pages every second
+    # (crates/ros/src/node/heap.rs); 9.7 to 15.8 MiB before those two changes. Not flat: the
+    # hour-long bench still creeps (docs/node.md "Soak"); this bounds a regression.
+    series = figures["rss_series_mib"]
+    first_flood_s, second_flood_s = DURATION_S / 4, 5 * DURATION_S / 8
+    settled = 3.0 + 20.0  # the flood's length and the settling time soak.py uses
+    after_first = [v for t, v in series if first_flood_s + settled <= t < second_flood_s]
+    at_the_end = [v for t, v in series if t >= second_flood_s + settled]
+    assert len(after_first) >= 3 and len(at_the_end) >= 3, series
+    growth = statistics.median(at_the_end) - statistics.median(after_first)
+    assert growth < 8.0, (growth, series)
