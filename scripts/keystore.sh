@@ -21,7 +21,7 @@
 #   --node NAME           name of the gearbox node, for its parameter services (default:
 #                         gearbox_sim)
 #   --domains A[-B]       DDS domain id or range of the governance (new keystore) and the
-#                         permissions (default: $ROS_DOMAIN_ID, else 0)
+#                         permissions, within 0-230 (default: $ROS_DOMAIN_ID, else 0)
 #   --deny-publish TOPIC  deny publishing TOPIC (relative to the namespace, e.g. crack_depth, or
 #                         absolute, e.g. /diagnostics); repeatable
 #   --topic TOPIC         also allow TOPIC (relative or absolute; e.g. a remapped input);
@@ -89,8 +89,11 @@ elif [[ $domains =~ ^[0-9]+$ ]]; then
 else
     die "--domains '$domains' is not an id or a range A-B"
 fi
-[ "$domain_min" -le "$domain_max" ] && [ "$domain_max" -le 232 ] ||
-    die "--domains '$domains' must be within 0-232, lower bound first"
+# 230, not RTPS's 232: Cyclone DDS (rmw_cyclonedds) takes domain ids up to 230 only, and its
+# access control refuses a whole governance or permissions document that names a larger one
+# (docs/security.md).
+[ "$domain_min" -le "$domain_max" ] && [ "$domain_max" -le 230 ] ||
+    die "--domains '$domains' must be within 0-230 (Cyclone DDS's largest domain id is 230), lower bound first"
 for t in "${deny[@]}" "${extra[@]}"; do
     [[ $t =~ ^/?$name_token(/$name_token)*$ ]] || die "topic '$t' is not a plain ROS topic name"
 done

@@ -62,7 +62,7 @@ def peer_binary():
 
 def make_keystore(path, *enclaves, extra=()):
     subprocess.run(
-        ["bash", str(KEYSTORE_SH), "--namespace", NAMESPACE, "--domains", "0-232", *extra,
+        ["bash", str(KEYSTORE_SH), "--namespace", NAMESPACE, "--domains", "0-230", *extra,
          str(path), *enclaves],
         check=True,
         capture_output=True,
