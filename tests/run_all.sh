@@ -15,6 +15,9 @@ step "system packages (Debian, pinned)"
 # archive.
 # Fast DDS (the library of rmw_fastrtps), fastddsgen (Java, pulled in as its dependency),
 # cmake and g++ build the C++ peer of tests/peers/test_fastdds.py (tests/peers/fastdds/).
+# Cyclone DDS with its DDS Security plugins (libddsc0debian ships libdds_security_auth, _ac and
+# _crypto; the PyPI wheel has none), its headers and idlc build the secured C peer of
+# tests/peers/test_cyclone_security.py (tests/peers/cyclone_secure/).
 # OpenSSL (libssl-dev, pkg-config to build the default `security` feature through openssl-sys;
 # the openssl tool for scripts/keystore.sh) is not pinned either, for the same reason: it is a
 # security-updated package whose old versions leave the archive.
@@ -23,6 +26,7 @@ debian_packages=(
     python3-rosidl=3.3.1-1 rosidl-tools=3.3.1-1 python3-empy=3.3.4-2
     python3-catkin-pkg=0.5.2-5 python3-ament-xmllint=0.13.2-4
     libfastrtps-dev=2.9.1+ds-1+deb12u2 fastddsgen=2.3.0+dfsg-1 cmake=3.25.1-1 g++=4:12.2.0-3
+    libddsc0debian=0.10.2-2 cyclonedds-dev=0.10.2-2 cyclonedds-tools=0.10.2-2
 )
 missing=()
 for spec in "${debian_packages[@]}"; do
@@ -97,6 +101,8 @@ step "release build: every binary the peer tests run, in one invocation"
 cargo build --locked --release -p gearbox_sim -p gearbox_sim_ros --bins --examples
 # The Fast DDS peer (skipped when its sources did not change); test_fastdds.py builds it too.
 tests/peers/fastdds/build.sh
+# The secured Cyclone DDS peer (the same skip); test_cyclone_security.py builds it too.
+tests/peers/cyclone_secure/build.sh
 
 step "cargo test (niced) beside the peer tests (private network namespace)"
 # The peer tests mostly wait on real time; the Rust tests (build and run) are CPU-bound. Run
