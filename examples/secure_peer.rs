@@ -12,6 +12,7 @@
 //! null | "ok" | "refused: ...", "imu": N, "imu_frame_ids": [...], "ground_truth": N,
 //! "crack_depths_m": [...], "published": N}`. Exit code 0 whenever the participant could be
 //! judged (a refused participant or publisher is a result, not a failure), 2 for bad flags.
+//! RUST_LOG (env_logger's syntax) prints RustDDS's log on stderr.
 
 use std::collections::BTreeSet;
 use std::path::PathBuf;
@@ -262,6 +263,9 @@ fn run(flags: &Flags) -> Result<Value, String> {
 }
 
 fn main() -> ExitCode {
+    // RustDDS's own log (its security handshake, step by step) on stderr, filtered by
+    // RUST_LOG, e.g. `RUST_LOG=rustdds::security=debug`; nothing when it is unset.
+    env_logger::init();
     let flags = Flags::parse();
     match run(&flags) {
         Ok(line) => {
