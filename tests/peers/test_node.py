@@ -130,8 +130,15 @@ def test_every_topic_arrives_decoded_at_its_rate(spawn, node_binary, domain_id):
     def rate(name):
         return len(got[name]) / window_s
 
-    assert 4000 <= rate("imu") <= 6000, rate("imu")
-    assert 4000 <= rate("driven_imu") <= 6000, rate("driven_imu")
+    # The IMU's rate is in its stamps (200 us apart exactly, checked below) over the window;
+    # what a best-effort Python reader keeps of 5000 /s depends on the shared machine
+    # (3994 /s in a CI run beside cargo test), so the count only bounds a gross loss.
+    for name in ("imu", "driven_imu"):
+        stamps_ns = sorted(nanos(m.header.stamp) for m in got[name])
+        published = (stamps_ns[-1] - stamps_ns[0]) // 200_000 + 1
+        assert published >= 0.8 * window_s * 5000, (name, published)
+        assert 0.6 * published <= len(got[name]) <= published, (name, len(got[name]), published)
+        assert rate(name) <= 6000, (name, rate(name))
     assert 80 <= rate("vibration") <= 120, rate("vibration")
     assert 80 <= rate("driven_vibration") <= 120, rate("driven_vibration")
     assert 80 <= rate("truth") <= 120, rate("truth")
