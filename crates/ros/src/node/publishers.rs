@@ -54,9 +54,12 @@ pub fn ros_qos(profile: &recording::QosProfile) -> ros2_client::QosProfile {
 /// reliable subscriber that stopped reading makes the node hold (docs/node.md "Soak").
 pub const RELIABLE_WINDOW_S: f64 = 10.0;
 
-/// The smallest send window of a paced reliable publisher, samples (slow topics: 16 s of
-/// `/diagnostics` at 1 Hz). A reader that acknowledges lags by a heartbeat (0.1 to 1 s).
-pub const MIN_RELIABLE_WINDOW: usize = 16;
+/// The smallest send window of a paced reliable publisher, samples (slow topics: about two
+/// minutes of `/diagnostics` at 1 Hz, a few hundred kB). Each full window renews the writer,
+/// which its healthy subscribers must discover anew: a 16-sample window renewed
+/// `fault_features` every 13 s and once left a subscriber without a fresh sample for 15 s after
+/// a SIGSTOP (CI, December 2026).
+pub const MIN_RELIABLE_WINDOW: usize = 128;
 
 /// RustDDS's window when none is set, samples (`DEFAULT_WRITER_MAX_SAMPLES`).
 pub const MAX_RELIABLE_WINDOW: usize = 8192;
@@ -353,12 +356,13 @@ mod tests {
     }
 
     /// A stalled reliable reader holds at most the window: 10 s of messages at the topic's
-    /// rate, at least 16, at most RustDDS's default 8192; the window reaches RustDDS's writer
+    /// rate, at least 128, at most RustDDS's default 8192; the window reaches RustDDS's writer
     /// as ResourceLimits `max_samples` (vendor/README.md, ros2-client patch).
     #[test]
     fn paced_send_windows_last_ten_seconds_of_messages() {
         assert_eq!(reliable_window(Some(0.01)), 1000); // ground_truth at its default
         assert_eq!(reliable_window(Some(1.0)), MIN_RELIABLE_WINDOW); // /diagnostics
+        assert_eq!(reliable_window(Some(0.05)), 200);
         assert_eq!(reliable_window(Some(1e-4)), MAX_RELIABLE_WINDOW);
         assert_eq!(reliable_window(None), MIN_RELIABLE_WINDOW);
         assert_eq!(reliable_window(Some(f64::NAN)), MIN_RELIABLE_WINDOW);
