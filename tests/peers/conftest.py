@@ -79,6 +79,19 @@ def built(relative, override_env=None):
 
 
 
+def build_compiled_peer(peer_dir, what, needs, timeout_s):
+    """Runs PEER_DIR/build.sh (it skips the build when no source changed); fails the test
+    naming WHAT and the packages it NEEDS (tests/run_all.sh installs them) when it fails."""
+    build = subprocess.run(
+        ["bash", str(peer_dir / "build.sh")], capture_output=True, text=True, timeout=timeout_s
+    )
+    if build.returncode != 0:
+        pytest.fail(
+            f"building {what} failed (needs {needs}; tests/run_all.sh installs them):\n"
+            f"{build.stdout}\n{build.stderr}"
+        )
+
+
 def generate_dataset(root, spec_text):
     """Runs `gearbox_sim dataset` (release build) on SPEC_TEXT under ROOT; returns its --out."""
     spec = root / "spec.yaml"

@@ -24,7 +24,7 @@ import time
 
 import pytest
 
-from conftest import REPO_ROOT, built, rust_env
+from conftest import REPO_ROOT, build_compiled_peer, built
 from test_security import (
     CRACK_SET,
     NAMESPACE,
@@ -48,15 +48,9 @@ G = 9.80665
 @pytest.fixture(scope="session")
 def cyclone_peer_binary():
     """Builds the peer once per session (build.sh skips the build when nothing changed)."""
-    build = subprocess.run(
-        ["bash", str(PEER_DIR / "build.sh")], capture_output=True, text=True, timeout=300
-    )
-    if build.returncode != 0:
-        pytest.fail(
-            "building the secured Cyclone DDS peer failed (needs cyclonedds-dev, "
-            "cyclonedds-tools, libddsc0debian, pkg-config, a C compiler; tests/run_all.sh "
-            f"installs them):\n{build.stdout}\n{build.stderr}"
-        )
+    build_compiled_peer(PEER_DIR, "the secured Cyclone DDS peer",
+                        "cyclonedds-dev, cyclonedds-tools, libddsc0debian, pkg-config, a C compiler",
+                        300)
     return PEER_OUT / "cyclone_secure_peer"
 
 

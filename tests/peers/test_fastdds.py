@@ -23,7 +23,7 @@ import time
 
 import pytest
 
-from conftest import REPO_ROOT, built, rust_env, wait_until
+from conftest import REPO_ROOT, build_compiled_peer, built, rust_env, wait_until
 
 DISCOVERY_TIMEOUT_S = 15.0
 PEER_DIR = REPO_ROOT / "tests" / "peers" / "fastdds"
@@ -34,14 +34,8 @@ G = 9.80665
 @pytest.fixture(scope="session")
 def fastdds_peer_binary():
     """Builds the peer once per session (build.sh skips the build when nothing changed)."""
-    build = subprocess.run(
-        ["bash", str(PEER_DIR / "build.sh")], capture_output=True, text=True, timeout=900
-    )
-    if build.returncode != 0:
-        pytest.fail(
-            "building the Fast DDS peer failed (needs libfastrtps-dev, fastddsgen, cmake, g++; "
-            f"tests/run_all.sh installs them):\n{build.stdout}\n{build.stderr}"
-        )
+    build_compiled_peer(PEER_DIR, "the Fast DDS peer", "libfastrtps-dev, fastddsgen, cmake, g++",
+                        900)
     return PEER_BIN
 
 
