@@ -9,10 +9,10 @@
 //! tunables did not change that; `malloc_trim(0)` does: since glibc 2.8 it walks every arena and
 //! returns the whole free pages inside them too (`madvise(MADV_DONTNEED)`), not only the top.
 //!
-//! The [`HeapTrimmer`] calls it on a thread of its own every [`TRIM_PERIOD`]: a trim takes the
-//! arenas' locks in turn for about a millisecond (measured by the soak bench), which the other
-//! threads then wait for at most once per period, far below a 10 ms batch. On other C
-//! libraries the trimmer does nothing.
+//! The [`HeapTrimmer`] calls it on a thread of its own every [`TRIM_PERIOD`]; a trim takes
+//! the arenas' locks in turn, which the other threads wait for at most once per period (its
+//! duration was not measured on its own: the soak's node ran at real time with it, lateness
+//! median 50 us). On other C libraries the trimmer does nothing.
 
 use std::sync::mpsc::{self, RecvTimeoutError, Sender};
 use std::thread::JoinHandle;
