@@ -22,7 +22,9 @@ What runs against the node (Cyclone DDS peers, in this process, tests/peers/node
 
 Reported: the node's RSS every `--rss-period-s` (VmRSS of /proc/PID/status) with the slope
 of a least-squares line over the samples after the warm-up (`--warmup-s`) and the growth from
-the first to the last quarter of them; the messages each steady subscriber took per second;
+the first to the last quarter of them; the heap in use the node reports (`heap_in_use_bytes`
+of its status, live blocks only) with its slope likewise; the messages each steady subscriber
+took per second;
 the churning subscribers that saw data; the simulator status's late, dropped and rejected
 counts (from the last `/diagnostics`); what the pause did (lateness reported, the backlog
 published or skipped, the time until the IMU stamps were back within a batch of the wall
@@ -259,7 +261,9 @@ def run(duration_s=3600.0, rss_period_s=10.0, churn_period_s=4.0, flood_s=3.0, p
             rss.append((t, rss_kib(node.pid)))
             next_rss += rss_period_s
             counts, _ = steady.snapshot()
-            log(f"t={t:7.1f} s  RSS {rss[-1][1] / 1024:7.1f} MiB  taken {sum(counts)}")
+            heap = statuses[-1][1].get("heap_in_use_bytes") if statuses else None
+            heap_text = f"  heap in use {int(heap) / 1048576:6.2f} MiB" if heap else ""
+            log(f"t={t:7.1f} s  RSS {rss[-1][1] / 1024:7.1f} MiB{heap_text}  taken {sum(counts)}")
         if events["flood"] and t >= events["flood"][0]:
             events["flood"].pop(0)
             flood_threads.append((t, role_process("flood", domain, flood_s)))
@@ -327,6 +331,17 @@ def run(duration_s=3600.0, rss_period_s=10.0, churn_period_s=4.0, flood_s=3.0, p
         "slope_kib_per_min_after_warmup": round(slope_per_min(steady_rss), 1),
         "samples": len(rss),
     }
+    # The heap in use (the node's status, 1 Hz): live blocks only, so growth here is data
+    # kept, not pages the allocator holds.
+    heap = [(t, int(v["heap_in_use_bytes"]) / 1024) for t, v in statuses
+            if t >= warmup_s and "heap_in_use_bytes" in v]
+    if heap:
+        figures["heap_in_use_mib"] = {
+            "after_warmup": round(heap[0][1] / 1024, 2),
+            "last": round(heap[-1][1] / 1024, 2),
+            "max": round(max(v for _, v in heap) / 1024, 2),
+            "slope_kib_per_min_after_warmup": round(slope_per_min(heap), 2),
+        }
     if len(steady_rss) >= 8:
         q = len(steady_rss) // 4
         first_q = statistics.fmean(v for _, v in steady_rss[:q])

@@ -319,6 +319,9 @@ pub struct SimulatorStatus {
     pub rejected_inputs: u64,
     /// The reason of the newest rejection, empty if none.
     pub last_rejection: String,
+    /// Bytes of heap in use (allocated and not freed), as of the last heap trim; `None`
+    /// where the C library does not tell (not glibc) or before the first trim.
+    pub heap_in_use_bytes: Option<u64>,
 }
 
 /// The payload of one message.
@@ -974,6 +977,9 @@ impl TopicBuilder {
             kv("maps_rebuilt", stats.maps_rebuilt.to_string()),
             kv("table_builds", stats.table_builds.to_string()),
         ];
+        if let Some(bytes) = status.heap_in_use_bytes {
+            simulator_values.push(kv("heap_in_use_bytes", bytes.to_string()));
+        }
         simulator_values.extend(clipping_values);
         let simulator = DiagnosticStatus {
             level: sim_level,

@@ -34,21 +34,44 @@ pub fn release_free_heap() -> bool {
     }
 }
 
-/// A thread that calls [`release_free_heap`] every `period` until dropped.
+/// Bytes the allocator has handed out and not had back (glibc's `mallinfo2`: the blocks in
+/// use in every arena plus the mmapped ones); `None` on other C libraries. Unlike RSS it does
+/// not count free pages the allocator keeps, so it tells growth of the live heap from
+/// fragmentation. Walks every arena's bins under its lock: call it seldom (the trimmer does,
+/// once a period).
+pub fn heap_in_use_bytes() -> Option<u64> {
+    #[cfg(all(target_os = "linux", target_env = "gnu"))]
+    {
+        // SAFETY: mallinfo2 only reads the allocator's statistics under its own locks.
+        let info = unsafe { libc::mallinfo2() };
+        Some((info.uordblks + info.hblkhd) as u64)
+    }
+    #[cfg(not(all(target_os = "linux", target_env = "gnu")))]
+    {
+        None
+    }
+}
+
+/// A thread that calls [`release_free_heap`] every `period` until dropped, and reports
+/// [`heap_in_use_bytes`] after each trim.
 pub struct HeapTrimmer {
     stop: Option<Sender<()>>,
     thread: Option<JoinHandle<()>>,
 }
 
 impl HeapTrimmer {
-    /// Starts the thread (named `heap-trim`).
-    pub fn start(period: Duration) -> std::io::Result<Self> {
+    /// Starts the thread (named `heap-trim`); `report` gets the heap in use after each trim.
+    pub fn start(
+        period: Duration,
+        mut report: impl FnMut(Option<u64>) + Send + 'static,
+    ) -> std::io::Result<Self> {
         let (stop, stopped) = mpsc::channel::<()>();
         let thread = std::thread::Builder::new()
             .name("heap-trim".into())
             .spawn(move || {
                 while let Err(RecvTimeoutError::Timeout) = stopped.recv_timeout(period) {
                     release_free_heap();
+                    report(heap_in_use_bytes());
                 }
             })?;
         Ok(Self {
@@ -72,9 +95,12 @@ impl Drop for HeapTrimmer {
 mod tests {
     use super::*;
 
+    /// Taken by the tests that measure the whole process's heap or RSS.
+    static BIG_ALLOCATIONS: std::sync::Mutex<()> = std::sync::Mutex::new(());
+
     #[test]
     fn the_trimmer_stops_at_once_when_dropped() {
-        let trimmer = HeapTrimmer::start(Duration::from_secs(3600)).unwrap();
+        let trimmer = HeapTrimmer::start(Duration::from_secs(3600), |_| {}).unwrap();
         let t0 = std::time::Instant::now();
         drop(trimmer);
         // Not a timing test of the trim: a trimmer that waited out its period would take an hour.
@@ -83,7 +109,50 @@ mod tests {
 
     #[cfg(all(target_os = "linux", target_env = "gnu"))]
     #[test]
+    fn the_heap_in_use_follows_live_blocks_not_freed_ones() {
+        // mallinfo2 sums every arena of the process: the 64 MiB test below must not run
+        // meanwhile, and the margins (12 of 16 MiB) allow for the other tests' allocations.
+        let _alone = BIG_ALLOCATIONS.lock().unwrap_or_else(|e| e.into_inner());
+        let (before, with_blocks, after) = std::thread::spawn(|| {
+            let before = heap_in_use_bytes().unwrap();
+            let blocks: Vec<Vec<u8>> = (0..16384).map(|i| vec![(i % 251) as u8; 1024]).collect();
+            let with_blocks = heap_in_use_bytes().unwrap();
+            drop(blocks);
+            (before, with_blocks, heap_in_use_bytes().unwrap())
+        })
+        .join()
+        .unwrap();
+        let mib = |b: u64| b as f64 / 1048576.0;
+        assert!(
+            with_blocks > before + 12 * 1048576,
+            "16 MiB of live blocks: {:.1} -> {:.1} MiB",
+            mib(before),
+            mib(with_blocks)
+        );
+        assert!(
+            after + 12 * 1048576 < with_blocks,
+            "the blocks freed: {:.1} -> {:.1} MiB",
+            mib(with_blocks),
+            mib(after)
+        );
+    }
+
+    #[test]
+    fn the_trimmer_reports_the_heap_after_each_trim() {
+        let (tx, rx) = mpsc::channel();
+        let trimmer = HeapTrimmer::start(Duration::from_millis(10), move |bytes| {
+            let _ = tx.send(bytes);
+        })
+        .unwrap();
+        let first = rx.recv_timeout(Duration::from_secs(60)).unwrap();
+        drop(trimmer);
+        assert_eq!(first.is_some(), heap_in_use_bytes().is_some());
+    }
+
+    #[cfg(all(target_os = "linux", target_env = "gnu"))]
+    #[test]
     fn freed_blocks_below_the_top_are_returned() {
+        let _alone = BIG_ALLOCATIONS.lock().unwrap_or_else(|e| e.into_inner());
         // 64 MiB in 1 KiB blocks (below glibc's mmap threshold, so on the arena), then every
         // block freed but the last, which pins the arena's top: glibc's automatic trim cannot
         // shrink the heap, malloc_trim(0) can (the pages in the middle).

@@ -429,16 +429,24 @@ pub fn run(args: &RosArgs, options: &RunOptions) -> Result<RunSummary, NodeRunEr
         })
         .detach();
 
-    // Freed heap back to the system while the node runs (floods would otherwise leave RSS
-    // at their high-water mark, docs/node.md "Soak"). Stops when dropped at the end of `run`.
-    let _heap_trimmer = super::heap::HeapTrimmer::start(super::heap::TRIM_PERIOD)
-        .map_err(|e| NodeRunError::Thread(e.to_string()))?;
-
-    // Step 4: the simulation on its own thread.
     let status = Arc::new(Mutex::new(SimulatorStatus {
         realtime_factor_target: realtime_factor,
         ..SimulatorStatus::default()
     }));
+
+    // Freed heap back to the system while the node runs (floods would otherwise leave RSS
+    // at their high-water mark, docs/node.md "Soak"), and the heap in use into the status.
+    // Stops when dropped at the end of `run`.
+    let trimmer_status = Arc::clone(&status);
+    let _heap_trimmer = super::heap::HeapTrimmer::start(super::heap::TRIM_PERIOD, move |bytes| {
+        trimmer_status
+            .lock()
+            .unwrap_or_else(|e| e.into_inner())
+            .heap_in_use_bytes = bytes;
+    })
+    .map_err(|e| NodeRunError::Thread(e.to_string()))?;
+
+    // Step 4: the simulation on its own thread.
     let (chunks_tx, chunks_rx) = smol::channel::bounded::<Vec<TopicMessage>>(CHUNK_QUEUE);
     let (changes_tx, changes_rx) = smol::channel::unbounded::<RuntimeChange>();
     let (refusals_tx, refusals_rx) = smol::channel::unbounded::<String>();
