@@ -19,6 +19,7 @@ import itertools
 import os
 import signal
 import subprocess
+import threading
 import time
 from pathlib import Path
 
@@ -131,19 +132,48 @@ def demo_binary():
     return built("examples/ros_plumbing_demo", "GEARBOX_DEMO_BIN")
 
 
+class Spawned(subprocess.Popen):
+    """A child process whose stderr is read while it runs, by a thread of its own.
+
+    An unread stderr pipe fills at 64 KiB and the child's next log line then blocks in
+    write(2) while holding its logger's lock; with RustDDS that stalls every thread that
+    logs, discovery's among them (a secured peer beside an unsecured Cyclone DDS participant
+    logs an error line per protected-domain violation and stopped mid-handshake for as long
+    as the test did not read it). stdout stays a plain pipe: the peers print one result line.
+    `communicate()` returns (stdout, all of stderr); `stderr_text()` the stderr so far (all of
+    it once the process has exited)."""
+
+    def __init__(self, argv, env):
+        super().__init__([str(a) for a in argv], env=env, stdout=subprocess.PIPE,
+                         stderr=subprocess.PIPE, text=True)
+        self._stderr_pipe, self.stderr = self.stderr, None
+        self._stderr_lines = []
+        self._stderr_reader = threading.Thread(target=self._read_stderr, daemon=True)
+        self._stderr_reader.start()
+
+    def _read_stderr(self):
+        for line in self._stderr_pipe:
+            self._stderr_lines.append(line)
+        self._stderr_pipe.close()
+
+    def communicate(self, input=None, timeout=None):
+        out, _ = super().communicate(input, timeout)
+        return out, self.stderr_text()
+
+    def stderr_text(self):
+        if self.poll() is not None:
+            # (A grandchild could hold the pipe open: do not wait for it forever.)
+            self._stderr_reader.join(timeout=10.0)
+        return "".join(self._stderr_lines)
+
+
 @pytest.fixture
 def spawn():
     """Starts processes (argv, env) and kills those still running at the end of the test."""
     procs = []
 
     def start(argv, env):
-        proc = subprocess.Popen(
-            [str(a) for a in argv],
-            env=env,
-            stdout=subprocess.PIPE,
-            stderr=subprocess.PIPE,
-            text=True,
-        )
+        proc = Spawned(argv, env)
         procs.append(proc)
         return proc
 

@@ -397,7 +397,7 @@ def test_topics_nobody_subscribes_are_not_written_and_a_late_subscriber_gets_the
     # 5000 messages a second at the defaults; best effort on loopback loses a few.
     assert len(got["imu"]) > 0.8 * 2.0 * 5000, len(got["imu"])
     assert proc.wait(timeout=30) == 0
-    summary = [line for line in proc.stderr.read().splitlines() if "stopping" in line]
+    summary = [line for line in proc.stderr_text().splitlines() if "stopping" in line]
     assert summary, "no stop summary"
     m = re.search(r"(\d+) messages published \((\d+) more had no subscriber\)", summary[-1])
     assert m, summary[-1]

@@ -99,7 +99,7 @@ def test_the_node_delivers_again_after_sigstop_and_sigcont(spawn, domain_id):
 
     code, _ = stop_with(node, signal.SIGINT, 10.0)
     assert code == 0
-    summary = [line for line in node.stderr.read().splitlines() if "stopping" in line]
+    summary = [line for line in node.stderr_text().splitlines() if "stopping" in line]
     assert summary, "no stop summary"
     max_us = float(summary[-1].split(" max ")[1].split(" us")[0])
     assert PAUSE_S - 1.0 <= max_us * 1e-6 < PAUSE_S + 2.0, summary[-1]
