@@ -50,15 +50,22 @@ class HeapWatch:
                                  qos=RELIABLE)
 
     def values(self, seconds):
-        """The values reported over the next `seconds` (at least one: waits up to 30 s)."""
-        found, deadline = [], time.monotonic() + seconds
-        while time.monotonic() < deadline or (not found and time.monotonic() < deadline + 30):
-            for sample in soak.take(self.reader):
-                value = soak.status_values(sample).get("heap_in_use_bytes")
-                if value is not None:
-                    found.append(int(value))
+        """The values reported over the next `seconds` (at least one: waits up to 30 s more)."""
+        found = []
+        deadline = time.monotonic() + seconds
+        while time.monotonic() < deadline:
+            found += self._take()
+            time.sleep(0.1)
+        deadline += 30.0
+        while not found and time.monotonic() < deadline:
+            found += self._take()
             time.sleep(0.1)
         return found
+
+    def _take(self):
+        values = (soak.status_values(sample).get("heap_in_use_bytes")
+                  for sample in soak.take(self.reader))
+        return [int(value) for value in values if value is not None]
 
     def median_mib(self, seconds=5.0):
         values = self.values(seconds)
@@ -88,6 +95,22 @@ def flood_figures(node, domain, count, watch, settle_s=15.0, log=print):
     return figures
 
 
+def periodic_reports(node, duration_s, watch, report_s, counts=dict, log=print):
+    """[(s, *counts().values(), RSS MiB, heap MiB)] every `report_s` for `duration_s` (the
+    heap is the median of the last 5 s of each period)."""
+    t0, reports = time.monotonic(), []
+    while time.monotonic() - t0 < duration_s:
+        time.sleep(max(0.0, report_s - 5.0))
+        heap = watch.median_mib(5.0)
+        named = counts()
+        report = (round(time.monotonic() - t0), *named.values(),
+                  soak.rss_kib(node.pid) / 1024, heap)
+        reports.append(report)
+        log(f"{report[0]:6d} s: " + "".join(f"{n:5d} {name}, " for name, n in named.items())
+            + f"RSS {report[-2]:6.1f} MiB, heap in use {report[-1]:6.2f} MiB")
+    return reports
+
+
 def churn_figures(node, domain, period_s, duration_s, watch, report_s=30.0, settle_s=60.0,
                   log=print):
     """{'reports': [(s, joined, RSS MiB, heap MiB)], 'kib_per_participant', 'churn'}."""
@@ -96,17 +119,12 @@ def churn_figures(node, domain, period_s, duration_s, watch, report_s=30.0, sett
     thread = threading.Thread(target=soak.churn, args=(domain, period_s, stop, churned),
                               daemon=True)
     thread.start()
-    t0, reports = time.monotonic(), []
-    while time.monotonic() - t0 < duration_s:
-        time.sleep(max(0.0, report_s - 5.0))
-        heap = watch.median_mib(5.0)
-        report = (round(time.monotonic() - t0), churned["joined"],
-                  soak.rss_kib(node.pid) / 1024, heap)
-        reports.append(report)
-        log(f"{report[0]:6d} s: {report[1]:5d} joined, RSS {report[2]:6.1f} MiB, "
-            f"heap in use {report[3]:6.2f} MiB")
-    stop.set()
-    thread.join()
+    try:
+        reports = periodic_reports(node, duration_s, watch, report_s,
+                                   counts=lambda: {"joined": churned["joined"]}, log=log)
+    finally:
+        stop.set()
+        thread.join()
     settled = [r for r in reports if r[0] >= settle_s]
     per_participant = None
     if len(settled) >= 2 and settled[-1][1] > settled[0][1]:
@@ -122,18 +140,11 @@ def stalled_figures(node, domain, duration_s, watch, report_s=30.0, log=print):
     present (the node renews the publishers whose send window it fills)."""
     time.sleep(10)
     stalled = soak.role_process("stalled", domain)
-    t0, reports = time.monotonic(), []
     try:
-        while time.monotonic() - t0 < duration_s:
-            time.sleep(max(0.0, report_s - 5.0))
-            heap = watch.median_mib(5.0)
-            report = (round(time.monotonic() - t0), soak.rss_kib(node.pid) / 1024, heap)
-            reports.append(report)
-            log(f"{report[0]:6d} s: RSS {report[1]:6.1f} MiB, heap in use {report[2]:6.2f} MiB")
+        return periodic_reports(node, duration_s, watch, report_s, log=log)
     finally:
         stalled.terminate()
         stalled.wait()
-    return reports
 
 
 def main():
