@@ -203,18 +203,26 @@ impl SplitStepRk4 {
         }
     }
 
+    /// The coefficients of the step from `start` to `end`. `previous` is the step before it:
+    /// at a regular node its end coefficients are this step's start ones (the same instant;
+    /// at a jump the two sides differ), so they are not evaluated again.
     fn step_coefficients(
         model: &LumpedModel,
         span: &SampleSpan,
         start: Node,
         end: Node,
+        previous: Option<&StepCoefficients>,
     ) -> StepCoefficients {
         let offset = |jump: bool| if jump { ONE_SIDED_OFFSET_S } else { 0.0 };
         let at =
             |tau_s: f64| model.coefficients_at_speed(span.phase_at(tau_s), span.speed_at(tau_s));
+        let start_coefficients = match previous {
+            Some(previous) if !start.jump => previous.end,
+            _ => at(start.tau_s + offset(start.jump)),
+        };
         StepCoefficients {
             length_s: end.tau_s - start.tau_s,
-            start: at(start.tau_s + offset(start.jump)),
+            start: start_coefficients,
             middle: at(0.5 * (start.tau_s + end.tau_s)),
             end: at(end.tau_s - offset(end.jump)),
         }
@@ -300,12 +308,20 @@ impl SplitStepRk4 {
         self.plan(model, span);
         self.scratch.fit(state.len());
         let mut first = None;
+        let mut previous: Option<StepCoefficients> = None;
         for i in 0..self.nodes.len() - 1 {
-            let c = Self::step_coefficients(model, span, self.nodes[i], self.nodes[i + 1]);
+            let c = Self::step_coefficients(
+                model,
+                span,
+                self.nodes[i],
+                self.nodes[i + 1],
+                previous.as_ref(),
+            );
             if first.is_none() {
                 first = Some(c.start);
             }
             Self::rk4_step(model, &c, state, forcing_mps2, &mut self.scratch);
+            previous = Some(c);
         }
         first.expect("a span has at least one step")
     }
@@ -332,8 +348,15 @@ impl SplitStepRk4 {
         };
         let has_crack = |pair| model.pair_has_cracked_tooth(pair);
         let has_fault = |pair| model.pair_has_faulted_tooth(pair);
+        let mut previous: Option<StepCoefficients> = None;
         for i in 0..self.nodes.len() - 1 {
-            let c = Self::step_coefficients(model, span, self.nodes[i], self.nodes[i + 1]);
+            let c = Self::step_coefficients(
+                model,
+                span,
+                self.nodes[i],
+                self.nodes[i + 1],
+                previous.as_ref(),
+            );
             cracked |= touches(&c.start, &has_crack)
                 || touches(&c.middle, &has_crack)
                 || touches(&c.end, &has_crack);
@@ -352,6 +375,7 @@ impl SplitStepRk4 {
                 let c = if error { &c } else { &free };
                 Self::rk4_step(model, c, column, forcing, &mut self.scratch);
             }
+            previous = Some(c);
         }
         (
             first.expect("a span has at least one step"),

@@ -249,8 +249,34 @@ impl RosPublishers {
     /// other subscriber. A new writer starts with an empty window (the stalled reader matches
     /// it too, and fills it again after another window); the old one, with the samples it
     /// held, is dropped.
+    /// The old writer is then forgotten by the node too (its GID in `ros_discovery_info`).
     pub fn renew(&mut self, node: &mut RosNode, id: TopicId) -> Result<(), RosNodeError> {
-        self.open(node, id)
+        let old = self.writer_guid(id);
+        self.open(node, id)?;
+        if let Some(old) = old {
+            node.forget_publisher(old);
+        }
+        Ok(())
+    }
+
+    /// The DDS writer of `id`'s publisher, when the run has one.
+    fn writer_guid(&self, id: TopicId) -> Option<ros2_client::dds::rustdds::GUID> {
+        fn guid<M: Message>(p: &Option<Publisher<M>>) -> Option<ros2_client::dds::rustdds::GUID> {
+            p.as_ref().map(Publisher::guid)
+        }
+        match id {
+            TopicId::DriverImu | TopicId::DrivenImu => {
+                guid(&self.imu[id.side().expect("a sensor topic").index()])
+            }
+            TopicId::DriverVibration | TopicId::DrivenVibration => {
+                guid(&self.vibration[id.side().expect("a sensor topic").index()])
+            }
+            TopicId::Features => guid(&self.features),
+            TopicId::GroundTruth => guid(&self.ground_truth),
+            TopicId::Diagnostics => guid(&self.diagnostics),
+            TopicId::Clock => guid(&self.clock),
+            TopicId::Spectrum => guid(&self.spectrum),
+        }
     }
 
     /// Publishes one message, by value (the caller skips topics no subscription matched,

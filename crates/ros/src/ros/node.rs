@@ -579,6 +579,12 @@ impl RosNode {
             .map_err(|e| create_error(format!("publisher on {topic}"), e))
     }
 
+    /// Forgets a publisher of this node that was dropped (ros2-client would otherwise list it
+    /// in `ros_discovery_info` and keep its matched-reader set for the node's lifetime).
+    pub fn forget_publisher(&mut self, writer: ros2_client::dds::rustdds::GUID) {
+        self.node.forget_publisher(writer);
+    }
+
     /// How many subscriptions DDS has matched with `publisher` (one of this node's).
     ///
     /// ros2-client logs an error through the `log` crate while no subscription has ever
