@@ -228,6 +228,22 @@ impl SplitStepRk4 {
         }
     }
 
+    /// The coefficients of each step between consecutive `nodes`, in order.
+    fn steps<'a>(
+        model: &'a LumpedModel,
+        span: &'a SampleSpan,
+        nodes: &'a [Node],
+    ) -> impl Iterator<Item = StepCoefficients> + 'a {
+        nodes.windows(2).scan(
+            None,
+            move |previous: &mut Option<StepCoefficients>, pair| {
+                let c = Self::step_coefficients(model, span, pair[0], pair[1], previous.as_ref());
+                *previous = Some(c);
+                Some(c)
+            },
+        )
+    }
+
     /// `c` without the eccentricity's force (the homogeneous part of the model).
     fn without_transmission_error(c: &StepCoefficients) -> StepCoefficients {
         let free = |m: MeshCoefficients| MeshCoefficients {
@@ -308,20 +324,11 @@ impl SplitStepRk4 {
         self.plan(model, span);
         self.scratch.fit(state.len());
         let mut first = None;
-        let mut previous: Option<StepCoefficients> = None;
-        for i in 0..self.nodes.len() - 1 {
-            let c = Self::step_coefficients(
-                model,
-                span,
-                self.nodes[i],
-                self.nodes[i + 1],
-                previous.as_ref(),
-            );
+        for c in Self::steps(model, span, &self.nodes) {
             if first.is_none() {
                 first = Some(c.start);
             }
             Self::rk4_step(model, &c, state, forcing_mps2, &mut self.scratch);
-            previous = Some(c);
         }
         first.expect("a span has at least one step")
     }
@@ -348,15 +355,7 @@ impl SplitStepRk4 {
         };
         let has_crack = |pair| model.pair_has_cracked_tooth(pair);
         let has_fault = |pair| model.pair_has_faulted_tooth(pair);
-        let mut previous: Option<StepCoefficients> = None;
-        for i in 0..self.nodes.len() - 1 {
-            let c = Self::step_coefficients(
-                model,
-                span,
-                self.nodes[i],
-                self.nodes[i + 1],
-                previous.as_ref(),
-            );
+        for c in Self::steps(model, span, &self.nodes) {
             cracked |= touches(&c.start, &has_crack)
                 || touches(&c.middle, &has_crack)
                 || touches(&c.end, &has_crack);
@@ -375,7 +374,6 @@ impl SplitStepRk4 {
                 let c = if error { &c } else { &free };
                 Self::rk4_step(model, c, column, forcing, &mut self.scratch);
             }
-            previous = Some(c);
         }
         (
             first.expect("a span has at least one step"),

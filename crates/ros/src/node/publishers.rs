@@ -205,7 +205,18 @@ impl RosPublishers {
     }
 
     /// Creates (or replaces) the publisher of `id`.
-    fn open(&mut self, node: &mut RosNode, id: TopicId) -> Result<(), RosNodeError> {
+    /// Opens the publisher of `id`; returns the DDS writer it replaced, if any.
+    fn open(
+        &mut self,
+        node: &mut RosNode,
+        id: TopicId,
+    ) -> Result<Option<ros2_client::dds::rustdds::GUID>, RosNodeError> {
+        fn set<M: Message>(
+            slot: &mut Option<Publisher<M>>,
+            publisher: Publisher<M>,
+        ) -> Option<ros2_client::dds::rustdds::GUID> {
+            slot.replace(publisher).as_ref().map(Publisher::guid)
+        }
         let qos = never_waits_when_paced(
             ros_qos(&id.offered_qos(self.delivery)),
             self.delivery,
@@ -213,26 +224,30 @@ impl RosPublishers {
         );
         let name = id.name();
         let type_name = message_type_name(id.type_name());
-        match id {
+        Ok(match id {
             TopicId::DriverImu | TopicId::DrivenImu => {
                 let side = id.side().expect("a sensor topic").index();
-                self.imu[side] = Some(node.publisher(name, type_name, &qos)?);
+                set(&mut self.imu[side], node.publisher(name, type_name, &qos)?)
             }
             TopicId::DriverVibration | TopicId::DrivenVibration => {
                 let side = id.side().expect("a sensor topic").index();
-                self.vibration[side] = Some(node.publisher(name, type_name, &qos)?);
+                set(
+                    &mut self.vibration[side],
+                    node.publisher(name, type_name, &qos)?,
+                )
             }
-            TopicId::Features => self.features = Some(node.publisher(name, type_name, &qos)?),
-            TopicId::GroundTruth => {
-                self.ground_truth = Some(node.publisher(name, type_name, &qos)?);
-            }
-            TopicId::Diagnostics => {
-                self.diagnostics = Some(node.publisher(name, type_name, &qos)?);
-            }
-            TopicId::Clock => self.clock = Some(node.publisher(name, type_name, &qos)?),
-            TopicId::Spectrum => self.spectrum = Some(node.publisher(name, type_name, &qos)?),
-        }
-        Ok(())
+            TopicId::Features => set(&mut self.features, node.publisher(name, type_name, &qos)?),
+            TopicId::GroundTruth => set(
+                &mut self.ground_truth,
+                node.publisher(name, type_name, &qos)?,
+            ),
+            TopicId::Diagnostics => set(
+                &mut self.diagnostics,
+                node.publisher(name, type_name, &qos)?,
+            ),
+            TopicId::Clock => set(&mut self.clock, node.publisher(name, type_name, &qos)?),
+            TopicId::Spectrum => set(&mut self.spectrum, node.publisher(name, type_name, &qos)?),
+        })
     }
 
     /// Whether a failed publication on `id` means a full reliable send window: a paced run's
@@ -248,35 +263,12 @@ impl RosPublishers {
     /// window is full: one subscriber that stopped reading would silence the topic for every
     /// other subscriber. A new writer starts with an empty window (the stalled reader matches
     /// it too, and fills it again after another window); the old one, with the samples it
-    /// held, is dropped.
-    /// The old writer is then forgotten by the node too (its GID in `ros_discovery_info`).
+    /// held, is dropped, and the node forgets it (its GID in `ros_discovery_info`).
     pub fn renew(&mut self, node: &mut RosNode, id: TopicId) -> Result<(), RosNodeError> {
-        let old = self.writer_guid(id);
-        self.open(node, id)?;
-        if let Some(old) = old {
+        if let Some(old) = self.open(node, id)? {
             node.forget_publisher(old);
         }
         Ok(())
-    }
-
-    /// The DDS writer of `id`'s publisher, when the run has one.
-    fn writer_guid(&self, id: TopicId) -> Option<ros2_client::dds::rustdds::GUID> {
-        fn guid<M: Message>(p: &Option<Publisher<M>>) -> Option<ros2_client::dds::rustdds::GUID> {
-            p.as_ref().map(Publisher::guid)
-        }
-        match id {
-            TopicId::DriverImu | TopicId::DrivenImu => {
-                guid(&self.imu[id.side().expect("a sensor topic").index()])
-            }
-            TopicId::DriverVibration | TopicId::DrivenVibration => {
-                guid(&self.vibration[id.side().expect("a sensor topic").index()])
-            }
-            TopicId::Features => guid(&self.features),
-            TopicId::GroundTruth => guid(&self.ground_truth),
-            TopicId::Diagnostics => guid(&self.diagnostics),
-            TopicId::Clock => guid(&self.clock),
-            TopicId::Spectrum => guid(&self.spectrum),
-        }
     }
 
     /// Publishes one message, by value (the caller skips topics no subscription matched,
