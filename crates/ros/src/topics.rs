@@ -82,7 +82,7 @@ use gearbox_sim_core::sim::{Block, Gearbox};
 pub mod catalogue;
 pub mod spectrum;
 
-pub use catalogue::{Delivery, TopicId};
+pub use catalogue::{Delivery, TopicDemand, TopicId};
 
 /// Order of the IMU anti-alias Butterworth. Eighth order, as the `ideal` sensor preset's: the
 /// mesh harmonics above the IMU band are strong (the gear vibration is dominated by 6-10 kHz),
@@ -475,6 +475,10 @@ pub struct TopicBuilder {
     previous_dropped: u64,
     previous_rejected: u64,
     spectra: spectrum::SpectrumBuilder,
+    /// Which topics to build messages for.
+    demand: TopicDemand,
+    /// Messages not built since the last [`TopicBuilder::take_skipped`]: nobody took their topic.
+    skipped: u64,
 }
 
 fn stride(field: &'static str, period_s: f64, rate_hz: f64) -> Result<u64, TopicError> {
@@ -596,7 +600,20 @@ impl TopicBuilder {
             previous_rejected: 0,
             spectra: spectrum::SpectrumBuilder::new(axis),
             settings: settings.clone(),
+            demand: TopicDemand::default(),
+            skipped: 0,
         })
+    }
+
+    /// Builds messages only for the topics `demand` says somebody takes (every topic without
+    /// this call).
+    pub fn set_demand(&mut self, demand: TopicDemand) {
+        self.demand = demand;
+    }
+
+    /// Messages not built since the last call because nobody took their topic.
+    pub fn take_skipped(&mut self) -> u64 {
+        std::mem::take(&mut self.skipped)
     }
 
     /// The settings in use.
@@ -642,7 +659,9 @@ impl TopicBuilder {
                 .map_or(0.0, |s| s.config().noise_density_mps2_per_sqrt_hz);
             self.spectra.push_samples(side, samples);
             side_topics.push_vibration(samples, sigma, epoch_ns, out);
-            side_topics.push_imu(samples, sigma, density, epoch_ns, out);
+            let imu_wanted = self.demand.wants(TopicId::imu(side));
+            self.skipped +=
+                side_topics.push_imu(samples, sigma, density, epoch_ns, imu_wanted, out);
             if let Some(sensor) = engine.sensor(side) {
                 side_topics
                     .clipping
@@ -1050,8 +1069,9 @@ impl SideTopics {
         sigma_mps2: f64,
         density: f64,
         epoch_ns: i64,
+        wanted: bool,
         out: &mut Vec<TopicMessage>,
-    ) {
+    ) -> u64 {
         let (rate_hz, variance) = match &mut self.decimator {
             None => {
                 self.imu_scratch.clear();
@@ -1071,6 +1091,10 @@ impl SideTopics {
                 )
             }
         };
+        if !wanted {
+            // The decimator ran (its state carries on); the messages are not built.
+            return self.imu_scratch.len() as u64;
+        }
         let mut unknown = [0.0; 9];
         unknown[0] = -1.0;
         let mut accel_covariance = [0.0; 9];
@@ -1100,5 +1124,6 @@ impl SideTopics {
                 ),
             });
         }
+        0
     }
 }

@@ -10,6 +10,12 @@
 //! whole revolutions of both gears). The fast mode therefore reproduces the reference RK4 to
 //! rounding, and each sample costs one 10 x 10 matrix-vector product. A crack change only
 //! rebuilds the maps of the samples during which a cracked tooth is in contact.
+//!
+//! Samples at the same position of the mesh cycle that touch no cracked or faulted tooth see
+//! the same coefficients, so their maps agree to rounding: they share one matrix (checked
+//! entry by entry against [`SHARED_MAP_TOLERANCE`] when built). The table then holds about one
+//! mesh cycle of matrices plus those of the faulted teeth, which keeps the product's working
+//! set in the cache of a node that sleeps between chunks (docs/figures.md, "The node").
 
 use super::integrator::{SampleSpan, SplitStepRk4};
 use super::lumped_model::{LumpedModel, MeshCoefficients};
@@ -20,11 +26,8 @@ use super::lumped_model::{LumpedModel, MeshCoefficients};
 /// diagonal and shared between samples with the same steps ([`TransitionTable::tail_map`]).
 #[derive(Debug, Clone)]
 pub struct SampleMap {
-    /// The first `m` columns of the map, each of length `n`, column after column (column
-    /// order vectorises the product as scaled vector additions).
-    pub mech_columns: Vec<f64>,
-    /// `g_n`: the state change per unit torque forcing of `u''` (s^2), length `n`.
-    pub forcing_response: Vec<f64>,
+    /// Which of the table's mechanical maps ([`MechanicalMap`]) applies.
+    pub mechanical_map: usize,
     /// `h_n`: the state change the eccentricity's force makes from a zero state, length `n`
     /// (`None` without an eccentricity).
     pub transmission_error_response: Option<Vec<f64>>,
@@ -41,6 +44,43 @@ pub struct SampleMap {
     pub cracked_in_contact: bool,
 }
 
+/// The part of a sample's map that carries the time-varying mesh.
+#[derive(Debug, Clone)]
+pub struct MechanicalMap {
+    /// The first `m` columns of the map, each of length `n`, column after column (column
+    /// order vectorises the product as scaled vector additions).
+    pub columns: Vec<f64>,
+    /// `g_n`: the state change per unit torque forcing of `u''` (s^2), length `n`.
+    pub forcing_response: Vec<f64>,
+}
+
+impl MechanicalMap {
+    /// Whether `other` equals this map within [`SHARED_MAP_TOLERANCE`] of each column's (and
+    /// the forcing response's) largest entry.
+    fn agrees_with(&self, other: &MechanicalMap, n: usize) -> bool {
+        let close = |a: &[f64], b: &[f64]| {
+            let scale = a.iter().fold(0.0_f64, |m, x| m.max(x.abs()));
+            a.iter()
+                .zip(b)
+                .all(|(x, y)| (x - y).abs() <= SHARED_MAP_TOLERANCE * scale)
+        };
+        self.columns.len() == other.columns.len()
+            && self
+                .columns
+                .chunks_exact(n)
+                .zip(other.columns.chunks_exact(n))
+                .all(|(a, b)| close(a, b))
+            && close(&self.forcing_response, &other.forcing_response)
+    }
+}
+
+/// Largest difference, relative to a column's largest entry, between the maps of two samples
+/// that share one matrix. The maps of the same position in two healthy mesh cycles differ by
+/// the rounding of their phases and jump instants (measured over every table `gearbox_sim
+/// bench` builds: median 7e-16, largest 1.8e-13); a larger difference means their coefficients
+/// differ, and each keeps its own.
+pub const SHARED_MAP_TOLERANCE: f64 = 1e-12;
+
 /// The maps of one period at one speed and sample rate.
 #[derive(Debug, Clone)]
 pub struct TransitionTable {
@@ -49,6 +89,11 @@ pub struct TransitionTable {
     start_phase_rad: f64,
     phase_step_rad: f64,
     maps: Vec<SampleMap>,
+    /// The distinct mechanical maps the samples point to.
+    mechanical_maps: Vec<MechanicalMap>,
+    /// Samples per mesh cycle, when a period holds a whole number of them (then samples that
+    /// far apart may share a mechanical map).
+    samples_per_mesh_cycle: Option<usize>,
     /// The tail's block-diagonal maps: each block's `len x len` matrix by columns, blocks in
     /// state order. Entry 0 (when present) is the one of the regular steps.
     tail_maps: Vec<Vec<f64>>,
@@ -90,16 +135,47 @@ impl TransitionTable {
             start_phase_rad,
             phase_step_rad: model.period_angle_rad() / samples as f64,
             maps: Vec::with_capacity(samples),
+            mechanical_maps: Vec::new(),
+            samples_per_mesh_cycle: {
+                let cycles = model.period_mesh_cycles() as usize;
+                (cycles > 0 && samples % cycles == 0).then_some(samples / cycles)
+            },
             tail_maps: Vec::new(),
             regular_tail: None,
             state_len: layout.len,
             mech_len: layout.mech_len,
             blocks: layout.blocks.iter().map(|b| (b.start, b.len)).collect(),
         };
+        // The first healthy sample at each position of the mesh cycle: its mechanical map.
+        let mut shared: Vec<Option<usize>> = vec![None; table.samples_per_mesh_cycle.unwrap_or(0)];
         for index in 0..samples {
             let tail_map = table.tail_map_of(model, integrator, index);
-            let map = table.build_map(model, integrator, index, tail_map);
-            table.maps.push(map);
+            let (map, mechanical) = table.build_map(model, integrator, index, tail_map);
+            let healthy = !map.touches_crack && !map.touches_fault;
+            let slot = table
+                .samples_per_mesh_cycle
+                .filter(|_| healthy)
+                .map(|per_cycle| index % per_cycle);
+            let canonical = slot.and_then(|slot| shared[slot]);
+            let id = match canonical {
+                Some(id) if table.mechanical_maps[id].agrees_with(&mechanical, table.state_len) => {
+                    id
+                }
+                _ => {
+                    table.mechanical_maps.push(mechanical);
+                    let id = table.mechanical_maps.len() - 1;
+                    if let Some(slot) = slot
+                        && shared[slot].is_none()
+                    {
+                        shared[slot] = Some(id);
+                    }
+                    id
+                }
+            };
+            table.maps.push(SampleMap {
+                mechanical_map: id,
+                ..map
+            });
         }
         Some(table)
     }
@@ -153,7 +229,7 @@ impl TransitionTable {
         integrator: &mut SplitStepRk4,
         index: usize,
         tail_map: usize,
-    ) -> SampleMap {
+    ) -> (SampleMap, MechanicalMap) {
         let span = self.span_of(index);
         let (n, m) = (self.state_len, self.mech_len);
         let eccentric = !model.eccentricity().is_zero();
@@ -172,19 +248,37 @@ impl TransitionTable {
             integrator.advance_columns(model, &span, &mut columns, &forcings, &errors);
         let transmission_error_response = eccentric.then(|| columns.pop().expect("the h column"));
         let forcing_response = columns.pop().expect("the forcing column");
-        let mech_columns = columns.concat();
+        let mechanical = MechanicalMap {
+            columns: columns.concat(),
+            forcing_response,
+        };
         let cracked_in_contact = (0..coefficients.pairs_in_contact as usize)
             .any(|p| model.pair_has_cracked_tooth(coefficients.pair_index[p]));
-        SampleMap {
-            mech_columns,
-            forcing_response,
+        let map = SampleMap {
+            // Set by the caller.
+            mechanical_map: usize::MAX,
             transmission_error_response,
             tail_map,
             coefficients,
             touches_crack,
             touches_fault,
             cracked_in_contact,
-        }
+        };
+        (map, mechanical)
+    }
+
+    /// Rebuilds the map of sample `index` in place. Only samples that touch a cracked or
+    /// faulted tooth are rebuilt, and those never share their mechanical map.
+    fn rebuild(&mut self, model: &LumpedModel, integrator: &mut SplitStepRk4, index: usize) {
+        // The tail's own map does not depend on the mesh.
+        let tail_map = self.maps[index].tail_map;
+        let id = self.maps[index].mechanical_map;
+        let (map, mechanical) = self.build_map(model, integrator, index, tail_map);
+        self.mechanical_maps[id] = mechanical;
+        self.maps[index] = SampleMap {
+            mechanical_map: id,
+            ..map
+        };
     }
 
     /// Rebuilds the maps that depend on the crack (after [`LumpedModel::set_cracks`]).
@@ -193,9 +287,7 @@ impl TransitionTable {
         let mut rebuilt = 0;
         for index in 0..self.maps.len() {
             if self.maps[index].touches_crack {
-                // The tail's own map does not depend on the mesh.
-                let tail_map = self.maps[index].tail_map;
-                self.maps[index] = self.build_map(model, integrator, index, tail_map);
+                self.rebuild(model, integrator, index);
                 rebuilt += 1;
             }
         }
@@ -209,8 +301,7 @@ impl TransitionTable {
         let mut rebuilt = 0;
         for index in 0..self.maps.len() {
             if self.maps[index].touches_fault {
-                let tail_map = self.maps[index].tail_map;
-                self.maps[index] = self.build_map(model, integrator, index, tail_map);
+                self.rebuild(model, integrator, index);
                 rebuilt += 1;
             }
         }
@@ -261,13 +352,24 @@ impl TransitionTable {
 
     /// Bytes held by the maps (memory use).
     pub fn memory_bytes(&self) -> usize {
-        let per_map = (self.maps.first().map_or(0, |m| {
-            m.mech_columns.len()
-                + m.forcing_response.len()
-                + m.transmission_error_response.as_ref().map_or(0, Vec::len)
-        })) * 8
+        let per_map = self.maps.first().map_or(0, |m| {
+            m.transmission_error_response.as_ref().map_or(0, Vec::len)
+        }) * 8
             + std::mem::size_of::<SampleMap>();
-        self.maps.len() * per_map + self.tail_maps.iter().map(|t| t.len() * 8).sum::<usize>()
+        let mechanical: usize = self
+            .mechanical_maps
+            .iter()
+            .map(|m| (m.columns.len() + m.forcing_response.len()) * 8)
+            .sum();
+        self.maps.len() * per_map
+            + mechanical
+            + self.tail_maps.iter().map(|t| t.len() * 8).sum::<usize>()
+    }
+
+    /// Distinct mechanical maps held (samples at the same position of healthy mesh cycles
+    /// share one).
+    pub fn mechanical_map_count(&self) -> usize {
+        self.mechanical_maps.len()
     }
 
     /// Samples whose maps depend on the crack.
@@ -280,8 +382,9 @@ impl TransitionTable {
     #[inline(always)]
     pub fn step(&self, index: usize, state: &mut [f64], forcing_mps2: f64, next: &mut [f64]) {
         let map = &self.maps[index];
+        let mechanical = &self.mechanical_maps[map.mechanical_map];
         let n = self.state_len;
-        for (o, g) in next.iter_mut().zip(&map.forcing_response) {
+        for (o, g) in next.iter_mut().zip(&mechanical.forcing_response) {
             *o = g * forcing_mps2;
         }
         if let Some(h) = &map.transmission_error_response {
@@ -289,7 +392,7 @@ impl TransitionTable {
                 *o += h;
             }
         }
-        for (column, &x) in map.mech_columns.chunks_exact(n).zip(state.iter()) {
+        for (column, &x) in mechanical.columns.chunks_exact(n).zip(state.iter()) {
             for (o, a) in next.iter_mut().zip(column) {
                 *o += a * x;
             }

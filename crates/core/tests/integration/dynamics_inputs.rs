@@ -133,3 +133,29 @@ fn same_inputs_give_identical_samples() {
     let b = run(&d, settings(IntegratorMode::Fast, 16), 1.2e-3, 300);
     assert_eq!(a, b);
 }
+
+#[test]
+fn healthy_mesh_cycles_share_one_map_per_position() {
+    // The seed pair at 2000 rpm and 20 kHz: 500 samples per revolution of the cracked gear, 25
+    // mesh cycles, so 20 samples per cycle. Samples that touch no cracked tooth see the same
+    // coefficients as those one cycle apart and share their matrix; those that touch it keep
+    // their own (a crack change rebuilds them, and only them).
+    let d = DynamicsParams::seed_model();
+    let mut sim = DynamicsSimulator::new(
+        model(&d),
+        settings(IntegratorMode::Fast, 16),
+        InputSchedule::constant(60.0, 1.2e-3, 2000.0),
+        crack_shape(),
+    )
+    .expect("builds");
+    sim.settle().expect("settles");
+    let table = sim.table().expect("integer period");
+    assert_eq!(table.len(), 500);
+    let cracked = table.cracked_samples();
+    assert_eq!(table.mechanical_map_count(), 20 + cracked);
+    let bytes = table.memory_bytes();
+    sim.set_crack_depth_m(1.0e-3).expect("valid depth");
+    let table = sim.table().expect("still tabulated");
+    assert_eq!(table.mechanical_map_count(), 20 + cracked);
+    assert_eq!(table.memory_bytes(), bytes);
+}

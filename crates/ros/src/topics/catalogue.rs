@@ -26,6 +26,36 @@ pub enum Delivery {
     Unpaced,
 }
 
+/// Which topics somebody takes (a matched subscription, a bag, a live view): shared between
+/// the publishing loop, which knows, and the topic builder on the simulation thread, which
+/// then does not build the messages of a topic nobody takes (the 5 kHz IMU topic above all).
+/// Every topic is taken until told otherwise.
+#[derive(Debug, Clone)]
+pub struct TopicDemand(std::sync::Arc<[std::sync::atomic::AtomicBool; TopicId::ALL.len()]>);
+
+impl Default for TopicDemand {
+    fn default() -> Self {
+        Self(std::sync::Arc::new(std::array::from_fn(|_| {
+            std::sync::atomic::AtomicBool::new(true)
+        })))
+    }
+}
+
+impl TopicDemand {
+    /// Whether somebody takes `topic`. A change becomes visible to the other thread within a
+    /// chunk or two; what is lost meanwhile is what a subscriber matching a little later
+    /// would miss.
+    #[inline]
+    pub fn wants(&self, topic: TopicId) -> bool {
+        self.0[topic as usize].load(std::sync::atomic::Ordering::Relaxed)
+    }
+
+    /// Records whether somebody takes `topic`.
+    pub fn set(&self, topic: TopicId, taken: bool) {
+        self.0[topic as usize].store(taken, std::sync::atomic::Ordering::Relaxed);
+    }
+}
+
 /// One topic of the catalogue.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
 pub enum TopicId {

@@ -11,8 +11,8 @@ use gearbox_sim_core::signal::FeatureSet;
 use gearbox_sim_core::sim::{Block, Gearbox};
 use gearbox_sim_ros::msgs::diagnostic_msgs::DiagnosticStatus;
 use gearbox_sim_ros::topics::{
-    DiagnosticThresholds, IMU_FILTER_ORDER, SimulatorStatus, TopicBuilder, TopicMessage,
-    TopicPayload, TopicSettings, butterworth_noise_bandwidth_hz, sample_time_ns,
+    DiagnosticThresholds, IMU_FILTER_ORDER, SimulatorStatus, TopicBuilder, TopicDemand, TopicId,
+    TopicMessage, TopicPayload, TopicSettings, butterworth_noise_bandwidth_hz, sample_time_ns,
 };
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
@@ -597,4 +597,58 @@ fn full_rate_imu_passes_samples_unchanged_and_clock_ticks_every_batch() {
     }
     let first_at_10ms = out.iter().position(|m| m.due_ns == 10_000_000).unwrap();
     assert_eq!(out[first_at_10ms].topic(), "/clock");
+}
+
+#[test]
+fn a_topic_nobody_takes_is_not_built_and_resumes_exactly() {
+    // Two builders on the same blocks: one builds every topic, the other is told for the
+    // first 100 ms that nobody takes the IMU topic. It must build none of those messages, count
+    // them, build every other message alike, and afterwards give the very same IMU messages
+    // (the decimator ran on meanwhile, so no filter transient follows).
+    let config = GearboxConfig::default();
+    let mut engine = Gearbox::new(&config, config.constant_inputs()).unwrap();
+    let settings = TopicSettings::default();
+    let mut every = TopicBuilder::new(&config, &settings, &engine, EPOCH_NS).unwrap();
+    let mut gated = TopicBuilder::new(&config, &settings, &engine, EPOCH_NS).unwrap();
+    let demand = TopicDemand::default();
+    gated.set_demand(demand.clone());
+    let status = SimulatorStatus::default();
+    let (mut block, mut all, mut some) = (Block::default(), Vec::new(), Vec::new());
+    let mut skipped = 0;
+    let mut imu_while_off = 0;
+    for chunk in 0..16 {
+        let off = chunk < 8;
+        demand.set(TopicId::DriverImu, !off);
+        block.clear();
+        engine.advance(250, &mut block).unwrap();
+        let before = all.len();
+        every.push(&block, &engine, &status, &mut all);
+        gated.push(&block, &engine, &status, &mut some);
+        skipped += gated.take_skipped();
+        if off {
+            imu_while_off += all[before..]
+                .iter()
+                .filter(|m| m.id() == TopicId::DriverImu)
+                .count();
+        }
+    }
+    assert!(
+        imu_while_off >= 500,
+        "{imu_while_off} IMU messages in 100 ms"
+    );
+    assert_eq!(skipped, imu_while_off as u64);
+    assert_eq!(gated.take_skipped(), 0);
+    let first_on_ns = all
+        .iter()
+        .filter(|m| m.id() == TopicId::DriverImu)
+        .nth(imu_while_off)
+        .unwrap()
+        .due_ns;
+    let expected: Vec<&TopicMessage> = all
+        .iter()
+        .filter(|m| m.id() != TopicId::DriverImu || m.due_ns >= first_on_ns)
+        .collect();
+    let got: Vec<&TopicMessage> = some.iter().collect();
+    assert_eq!(got.len(), expected.len());
+    assert!(got.iter().zip(&expected).all(|(a, b)| a == b));
 }
