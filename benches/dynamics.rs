@@ -1,9 +1,13 @@
 //! Criterion benches of the dynamics: per-sample cost of each integrator mode, table set-up and
-//! crack-change rebuild (seed pair, 1.2 mm crack, 20 kHz output). Names: group/case/size.
+//! crack-change rebuild (seed pair, 1.2 mm crack, 20 kHz output); and of the whole engine as the
+//! node and the dataset runs build it (both sensors, features, ground-truth outputs), one
+//! 10 ms batch per iteration, with and without the sensors (`gearbox_sim bench`'s
+//! `engine_node_model` stage, here to profile). Names: group/case/size.
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use gearbox_sim_core::config::GearboxConfig;
 use gearbox_sim_core::physics::{DynamicsSample, IntegratorMode};
+use gearbox_sim_core::sim::{Block, Gearbox, ModelOutputs};
 use std::hint::black_box;
 
 fn config(mode: IntegratorMode) -> GearboxConfig {
@@ -60,5 +64,27 @@ fn bench_dynamics(c: &mut Criterion) {
     group.finish();
 }
 
-criterion_group!(benches, bench_dynamics);
+fn bench_engine(c: &mut Criterion) {
+    let mut group = c.benchmark_group("engine");
+    for (name, sensors) in [("node_model", true), ("node_model_no_sensors", false)] {
+        let mut cfg = config(IntegratorMode::Fast);
+        cfg.sensors.driver.enabled = sensors;
+        cfg.sensors.driven.enabled = sensors;
+        let mut engine =
+            Gearbox::with_outputs(&cfg, cfg.constant_inputs(), ModelOutputs::GroundTruth)
+                .expect("builds");
+        let batch = (0.01 * engine.model_rate_hz()).round() as usize;
+        let mut block = Block::default();
+        group.bench_function(format!("{name}/{batch}"), |b| {
+            b.iter(|| {
+                block.clear();
+                engine.advance(batch, &mut block).expect("runs");
+                black_box(block.model.len())
+            })
+        });
+    }
+    group.finish();
+}
+
+criterion_group!(benches, bench_dynamics, bench_engine);
 criterion_main!(benches);

@@ -383,18 +383,24 @@ impl Layout {
     pub fn sensor_kinematics(&self, j: usize, axis: usize, z: &[f64], d: &[f64]) -> [f64; 3] {
         let slots = &self.sensors[j];
         let design = &self.designs[slots.design];
-        // One filter's output: with its rates, or the value alone (cheaper) when not wanted.
-        let filtered = |start: usize, input: usize, rate: usize| {
-            if slots.rates {
-                design.output_kinematics(start, input, rate, z, d)
-            } else {
-                [design.output_accel(start, d), 0.0, 0.0]
+        let location = slots.mode_offset.zip(slots.location.housing_index());
+        if !slots.rates {
+            // The value alone (every sample on the model grid): one sum over the modes.
+            let mut accel = design.output_accel(slots.starts[axis], d);
+            if let Some((offset, location)) = location {
+                for (mode, &q) in self.modes.iter().zip(&self.mode_starts) {
+                    accel += mode.shape[2 * location + axis] * design.output_accel(q + offset, d);
+                }
             }
+            return [accel, 0.0, 0.0];
+        }
+        // Each filter's output with its first two rates (sensors off the model grid).
+        let filtered = |start: usize, input: usize, rate: usize| {
+            design.output_kinematics(start, input, rate, z, d)
         };
         let (input, rate) = slots.inputs[axis];
         let mut out = filtered(slots.starts[axis], input, rate);
-        if let (Some(offset), Some(location)) = (slots.mode_offset, slots.location.housing_index())
-        {
+        if let Some((offset, location)) = location {
             for (r, mode) in self.modes.iter().enumerate() {
                 let phi = mode.shape[2 * location + axis];
                 let q = self.mode_starts[r];

@@ -81,6 +81,9 @@ impl MechanicalMap {
 /// differ, and each keeps its own.
 pub const SHARED_MAP_TOLERANCE: f64 = 1e-12;
 
+/// Rows of the map product kept in registers at once.
+const ROW_BLOCK: usize = 8;
+
 /// The maps of one period at one speed and sample rate.
 #[derive(Debug, Clone)]
 pub struct TransitionTable {
@@ -384,18 +387,41 @@ impl TransitionTable {
         let map = &self.maps[index];
         let mechanical = &self.mechanical_maps[map.mechanical_map];
         let n = self.state_len;
-        for (o, g) in next.iter_mut().zip(&mechanical.forcing_response) {
-            *o = g * forcing_mps2;
-        }
-        if let Some(h) = &map.transmission_error_response {
-            for (o, h) in next.iter_mut().zip(h) {
-                *o += h;
+        let m = self.mech_len;
+        let g = &mechanical.forcing_response;
+        let h = map.transmission_error_response.as_deref();
+        // Rows in blocks held in registers across all the columns (the state's next value is
+        // written once, not once per column); each entry sums in the same order as a column
+        // after the other would, so the result is the same to the bit.
+        let mut row = 0;
+        while row < n {
+            let rows = ROW_BLOCK.min(n - row);
+            let mut acc = [0.0; ROW_BLOCK];
+            for (i, a) in acc.iter_mut().enumerate().take(rows) {
+                *a = g[row + i] * forcing_mps2;
+                if let Some(h) = h {
+                    *a += h[row + i];
+                }
             }
-        }
-        for (column, &x) in mechanical.columns.chunks_exact(n).zip(state.iter()) {
-            for (o, a) in next.iter_mut().zip(column) {
-                *o += a * x;
+            let columns = mechanical.columns.chunks_exact(n).zip(&state[..m]);
+            if rows == ROW_BLOCK {
+                for (column, &x) in columns {
+                    let block: &[f64; ROW_BLOCK] = column[row..row + ROW_BLOCK]
+                        .try_into()
+                        .expect("a whole block");
+                    for i in 0..ROW_BLOCK {
+                        acc[i] += block[i] * x;
+                    }
+                }
+            } else {
+                for (column, &x) in columns {
+                    for (a, v) in acc.iter_mut().zip(&column[row..row + rows]) {
+                        *a += v * x;
+                    }
+                }
             }
+            next[row..row + rows].copy_from_slice(&acc[..rows]);
+            row += rows;
         }
         if !self.blocks.is_empty() {
             let mut tail = self.tail_maps[map.tail_map].as_slice();
