@@ -7,6 +7,7 @@
 use criterion::{Criterion, criterion_group, criterion_main};
 use gearbox_sim_core::config::GearboxConfig;
 use gearbox_sim_core::physics::{DynamicsSample, IntegratorMode};
+use gearbox_sim_core::sensor::SensorPreset;
 use gearbox_sim_core::sim::{Block, Gearbox, ModelOutputs};
 use std::hint::black_box;
 
@@ -66,10 +67,19 @@ fn bench_dynamics(c: &mut Criterion) {
 
 fn bench_engine(c: &mut Criterion) {
     let mut group = c.benchmark_group("engine");
-    for (name, sensors) in [("node_model", true), ("node_model_no_sensors", false)] {
+    for (name, sensors, preset) in [
+        ("node_model", true, None),
+        ("node_model_no_sensors", false, None),
+        // Off the model grid (26.667 kHz): the dynamics on a 40 kHz grid, interpolated.
+        ("own_clock", true, Some(SensorPreset::Iis3dwb)),
+    ] {
         let mut cfg = config(IntegratorMode::Fast);
         cfg.sensors.driver.enabled = sensors;
         cfg.sensors.driven.enabled = sensors;
+        if let Some(preset) = preset {
+            cfg.sensors.driver.preset = preset;
+            cfg.sensors.driven.preset = preset;
+        }
         let mut engine =
             Gearbox::with_outputs(&cfg, cfg.constant_inputs(), ModelOutputs::GroundTruth)
                 .expect("builds");

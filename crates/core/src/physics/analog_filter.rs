@@ -170,7 +170,7 @@ impl FilterDesign {
     /// `[w'', w''', w'''']` of the filter at `start`, whose input is state `input` with rate
     /// state `input_rate` (`z[input_rate]` = input', `d[input_rate]` = input''), from the
     /// state `z` and its derivative `d`.
-    #[inline]
+    #[inline(always)]
     pub fn output_kinematics(
         &self,
         start: usize,

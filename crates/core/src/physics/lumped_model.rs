@@ -395,18 +395,15 @@ impl Layout {
             return [accel, 0.0, 0.0];
         }
         // Each filter's output with its first two rates (sensors off the model grid).
-        let filtered = |start: usize, input: usize, rate: usize| {
-            design.output_kinematics(start, input, rate, z, d)
-        };
         let (input, rate) = slots.inputs[axis];
-        let mut out = filtered(slots.starts[axis], input, rate);
+        let mut out = design.output_kinematics(slots.starts[axis], input, rate, z, d);
         if let Some((offset, location)) = location {
-            for (r, mode) in self.modes.iter().enumerate() {
+            for (mode, &q) in self.modes.iter().zip(&self.mode_starts) {
                 let phi = mode.shape[2 * location + axis];
-                let q = self.mode_starts[r];
-                for (o, v) in out.iter_mut().zip(filtered(q + offset, q, q + 1)) {
-                    *o += phi * v;
-                }
+                let [w2, w3, w4] = design.output_kinematics(q + offset, q, q + 1, z, d);
+                out[0] += phi * w2;
+                out[1] += phi * w3;
+                out[2] += phi * w4;
             }
         }
         out
