@@ -6,6 +6,9 @@
 //! Order: [`TopicId::ALL`] is the order in which a bag adds its topics (the MCAP channel ids
 //! follow it, so it is part of the bag's bytes).
 
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
+
 use crate::msgs::RosType;
 use crate::msgs::diagnostic_msgs::DiagnosticArray;
 use crate::msgs::gearbox_sim::{GearFaultFeatures, GearSpectrum, GearboxState, VibrationBatch};
@@ -31,13 +34,11 @@ pub enum Delivery {
 /// then does not build the messages of a topic nobody takes (the 5 kHz IMU topic above all).
 /// Every topic is taken until told otherwise.
 #[derive(Debug, Clone)]
-pub struct TopicDemand(std::sync::Arc<[std::sync::atomic::AtomicBool; TopicId::ALL.len()]>);
+pub struct TopicDemand(Arc<[AtomicBool; TopicId::ALL.len()]>);
 
 impl Default for TopicDemand {
     fn default() -> Self {
-        Self(std::sync::Arc::new(std::array::from_fn(|_| {
-            std::sync::atomic::AtomicBool::new(true)
-        })))
+        Self(Arc::new(std::array::from_fn(|_| AtomicBool::new(true))))
     }
 }
 
@@ -47,12 +48,12 @@ impl TopicDemand {
     /// would miss.
     #[inline]
     pub fn wants(&self, topic: TopicId) -> bool {
-        self.0[topic as usize].load(std::sync::atomic::Ordering::Relaxed)
+        self.0[topic as usize].load(Ordering::Relaxed)
     }
 
     /// Records whether somebody takes `topic`.
     pub fn set(&self, topic: TopicId, taken: bool) {
-        self.0[topic as usize].store(taken, std::sync::atomic::Ordering::Relaxed);
+        self.0[topic as usize].store(taken, Ordering::Relaxed);
     }
 }
 
