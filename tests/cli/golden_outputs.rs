@@ -25,7 +25,11 @@
 //! was added then. Issue 15 gave the ground truth its `GearFault[] faults` (the bag's schema
 //! text and 4 bytes per message) and the dataset tables their fault columns, then the
 //! eccentricity columns and the GearFault kind comment (bag and manifest both times); the
-//! simulate, stiffness and reproduce outputs did not change.
+//! simulate, stiffness and reproduce outputs did not change. Issue 10's shared transition
+//! matrices (samples at the same position of healthy mesh cycles use one matrix, equal to theirs
+//! within 1e-12: crates/core/src/physics/transition.rs) changed every simulated output by
+//! rounding, at most 5.9e-13 of a column's largest value (`simulate --duration-s 0.5`, every
+//! column against the build before); both sets re-recorded, the stiffness CSV unchanged.
 
 use std::path::Path;
 use std::process::Command;
@@ -277,15 +281,15 @@ const EXPECTED: &[(&str, &str)] = &[
     ),
     (
         "simulate_model.csv",
-        "91d6f7c5a3a31464b87ec6612c48e67d59fd65aa13e1f2e806df0d1e06655f9b",
+        "03eb69cfee6e5911829d153b1d0d705cc20e44d5a7b1693a6af49d0e3f370f0d",
     ),
     (
         "simulate_sensor.csv",
-        "dbe22cef2fd1d30de1f0041d3df7d2b96e114d41235bf82b433c755da82ce6e6",
+        "cda2b7027a015ca0cb8c1ac9e69b17f8faaab489d1af9ae483235fc210d1a0c9",
     ),
     (
         "simulate_inputs.csv",
-        "2bbcf3ea0eaadba7e4502a6b78ede12e4562f42b2bab4148c4a0f7eb4e4d58b9",
+        "339eaf9a724e8875e1f4364b8c847de2303160c65a02fe0471676340e80a89d6",
     ),
     (
         "bag/metadata.yaml",
@@ -293,11 +297,11 @@ const EXPECTED: &[(&str, &str)] = &[
     ),
     (
         "bag/bag_0.mcap",
-        "94a0c1b67b83d1cbcdfb21d3d44ce24edb8f466239b93c361eb275441f129fc9",
+        "6ef15e606515d7edc37d5215b8d12b929773b786dd10f0842eced50d234c00eb",
     ),
     (
         "dataset/manifest.json",
-        "ceeaae35053aaacd7e2996b128e3d29e02c9bd31dcc376d06856f35f9cfcfd6c",
+        "acbdda442c5cdb10098ff6ac2d00ddbbd66a96863daa2bd7d5c5d02505844719",
     ),
     (
         "repro/fig07_mesh_stiffness.csv",
@@ -317,23 +321,23 @@ const EXPECTED: &[(&str, &str)] = &[
     ),
     (
         "repro/fig10_driver_y_displacement.csv",
-        "509859b951611fc2fcd5c48a2ebea402ad245e0a339525a9d9c5024d50d3addc",
+        "324c2675bd93648828e8c4aa8d95f51684798a88d7dc4c3cb91fcb919104ea89",
     ),
     (
         "repro/fig11_12_spectra.csv",
-        "fe6489213f4755ba73f1062c23261bcc97f7af6e9235fe2018462324fa3654a1",
+        "6d11e148cd9b4b400e00aea42592f6da13af46dd53dedad953197691adf3878a",
     ),
     (
         "repro/housing_indicators.csv",
-        "d9149b701611ea3af1b8c3f82d8ca5a25cf5feef3731d2e2fa556317363c5700",
+        "ce3a534d39b97d2f544fa2355b8f281526485bcabc29b678e0efd81cb98a17c4",
     ),
     (
         "repro/housing_spectra.csv",
-        "2b10917fe73d97d84dc773a75ab0328c68e0386e3b5f81cba944a609db0fcc7d",
+        "c2b946088572ae21b751da326777efc4a43179c4bfc1ec7adcbf0538a2eb3138",
     ),
     (
         "repro/reproduction.csv",
-        "da5c20aa3b0b392ed601c9b4004e05994ea4048084b365a968d9a29956ce5553",
+        "684f5800ea9ebee1eefe7c97a0158c69b525ec0892b1bbca2fb627e82a0136fb",
     ),
 ];
 
@@ -345,15 +349,15 @@ const EXPECTED_SEED_MODEL: &[(&str, &str)] = &[
     ),
     (
         "simulate_model.csv",
-        "8bc2d985427da0776b4f0ffc7b9c351628b6a8c189f45041f626ad75a11d2f08",
+        "60bb5f0f650078f9b1fe817c0b42909656983ec96b117993996d6df82c9500a1",
     ),
     (
         "simulate_sensor.csv",
-        "f8351ab802a8ad282c7c3f8d0f7ebd311e60a637c45f8cc4b47727a8f6b0a036",
+        "95a7c04a9f7f484f1f62fa6294ae35017dbc40b91bb5a4eb37f9f58c725cc232",
     ),
     (
         "simulate_inputs.csv",
-        "25f32aada860e7d37805d78938059297e08a11cc58cf010f7bd5d99892685186",
+        "39c3eb84ccdd5f0cfac9fd3a9814e787a8180f5014b7ce7f928b5cfda2e4d3d0",
     ),
     (
         "bag/metadata.yaml",
@@ -361,11 +365,11 @@ const EXPECTED_SEED_MODEL: &[(&str, &str)] = &[
     ),
     (
         "bag/bag_0.mcap",
-        "46b1737c6b7e4d9b38df4568733171d7d3c67ff34bdc85e16424b8a3027a03aa",
+        "689e49041cf2738630e1ecd3edb93fe1ba5ff88421abfeecac4d0fd34d1920f3",
     ),
     (
         "dataset/manifest.json",
-        "9587c006352ab72d74495369e46e89cdc17ea1b0d02cb1621a3c3924d3244184",
+        "3b09bd442eb1857773631e5ba25d4371334ef4389e199825224bbd20804aad73",
     ),
     (
         "repro/fig07_mesh_stiffness.csv",
@@ -385,23 +389,23 @@ const EXPECTED_SEED_MODEL: &[(&str, &str)] = &[
     ),
     (
         "repro/fig10_driver_y_displacement.csv",
-        "509859b951611fc2fcd5c48a2ebea402ad245e0a339525a9d9c5024d50d3addc",
+        "324c2675bd93648828e8c4aa8d95f51684798a88d7dc4c3cb91fcb919104ea89",
     ),
     (
         "repro/fig11_12_spectra.csv",
-        "fe6489213f4755ba73f1062c23261bcc97f7af6e9235fe2018462324fa3654a1",
+        "6d11e148cd9b4b400e00aea42592f6da13af46dd53dedad953197691adf3878a",
     ),
     (
         "repro/housing_indicators.csv",
-        "d9149b701611ea3af1b8c3f82d8ca5a25cf5feef3731d2e2fa556317363c5700",
+        "ce3a534d39b97d2f544fa2355b8f281526485bcabc29b678e0efd81cb98a17c4",
     ),
     (
         "repro/housing_spectra.csv",
-        "2b10917fe73d97d84dc773a75ab0328c68e0386e3b5f81cba944a609db0fcc7d",
+        "c2b946088572ae21b751da326777efc4a43179c4bfc1ec7adcbf0538a2eb3138",
     ),
     (
         "repro/reproduction.csv",
-        "da5c20aa3b0b392ed601c9b4004e05994ea4048084b365a968d9a29956ce5553",
+        "684f5800ea9ebee1eefe7c97a0158c69b525ec0892b1bbca2fb627e82a0136fb",
     ),
 ];
 
