@@ -30,7 +30,8 @@ use crate::ros::{
 };
 use crate::scenario::watch::{WatchedMessage, WatchedSubscription, bag_topic, write_to_bag};
 use crate::topics::{
-    Delivery, SimulatorStatus, TopicBuilder, TopicError, TopicMessage, sample_time_ns,
+    Delivery, SimulatorStatus, TopicBuilder, TopicDemand, TopicError, TopicId, TopicMessage,
+    sample_time_ns,
 };
 use gearbox_sim_core::physics::GearSide;
 use gearbox_sim_core::sim::{Block, Gearbox, ModelOutputs, SimError};
@@ -399,7 +400,9 @@ pub fn run(args: &RosArgs, options: &RunOptions) -> Result<RunSummary, NodeRunEr
             server.port()
         ));
     }
-    let builder = TopicBuilder::new(&setup.gearbox, &settings, &engine, epoch_ns)?;
+    let mut builder = TopicBuilder::new(&setup.gearbox, &settings, &engine, epoch_ns)?;
+    let demand = TopicDemand::default();
+    builder.set_demand(demand.clone());
     let model_rate_hz = engine.model_rate_hz();
     let batch_samples = ((settings.vibration_batch_s * model_rate_hz).round() as usize).max(1);
     let batch_ns = sample_time_ns(batch_samples as u64, model_rate_hz);
@@ -447,7 +450,7 @@ pub fn run(args: &RosArgs, options: &RunOptions) -> Result<RunSummary, NodeRunEr
     .map_err(|e| NodeRunError::Thread(e.to_string()))?;
 
     // Step 4: the simulation on its own thread.
-    let (chunks_tx, chunks_rx) = smol::channel::bounded::<Vec<TopicMessage>>(CHUNK_QUEUE);
+    let (chunks_tx, chunks_rx) = smol::channel::bounded::<Chunk>(CHUNK_QUEUE);
     let (changes_tx, changes_rx) = smol::channel::unbounded::<RuntimeChange>();
     let (refusals_tx, refusals_rx) = smol::channel::unbounded::<String>();
     let stop_flag = Arc::new(AtomicBool::new(false));
@@ -488,6 +491,7 @@ pub fn run(args: &RosArgs, options: &RunOptions) -> Result<RunSummary, NodeRunEr
         engine_changes: &changes_tx,
         chunks: &chunks_rx,
         publishers: &mut publishers,
+        demand,
         recorder: recorder.as_mut(),
         live: live.as_mut(),
         book: RejectionBook {
@@ -571,8 +575,10 @@ struct Publishing<'a> {
     refusals: &'a smol::channel::Receiver<String>,
     changes: &'a smol::channel::Receiver<ParameterChange>,
     engine_changes: &'a smol::channel::Sender<RuntimeChange>,
-    chunks: &'a smol::channel::Receiver<Vec<TopicMessage>>,
+    chunks: &'a smol::channel::Receiver<Chunk>,
     publishers: &'a mut RosPublishers,
+    /// What the simulation thread builds messages for, kept up to date here.
+    demand: TopicDemand,
     recorder: Option<&'a mut TopicBag>,
     live: Option<&'a mut crate::live::FoxgloveSink>,
     book: RejectionBook,
@@ -620,8 +626,9 @@ impl Publishing<'_> {
                 break;
             }
             self.take_inputs(&mut requested);
+            self.update_demand();
             while let Ok(chunk) = self.chunks.try_recv() {
-                pending.extend(chunk);
+                self.take_chunk(chunk, &mut pending);
             }
             self.publish_due(&mut pending).await?;
 
@@ -631,12 +638,20 @@ impl Publishing<'_> {
                     start + Pacer::wake_offset(self.pacer.deadline(m.due_ns), self.publish_period)
                 })
                 .unwrap_or_else(|| Instant::now() + Duration::from_secs(1));
+            // A chunk that arrives while messages are pending holds none due before them (chunks
+            // come in time order), so it waits for the next wake-up: one wake-up per due
+            // message instead of one per chunk as well.
             let chunks = self.chunks;
+            let mut next_chunk = std::pin::pin!(if pending.is_empty() {
+                chunks.recv().fuse()
+            } else {
+                futures::future::Fuse::terminated()
+            });
             futures::select! {
                 _ = stop => break,
                 _ = FutureExt::fuse(smol::Timer::at(wake)) => {},
-                chunk = chunks.recv().fuse() => match chunk {
-                    Ok(chunk) => pending.extend(chunk),
+                chunk = next_chunk => match chunk {
+                    Ok(chunk) => self.take_chunk(chunk, &mut pending),
                     Err(_) => simulation_done = true,
                 },
                 item = input_stream.next() => if let Some((topic, Ok((msg, _)))) = item {
@@ -651,6 +666,22 @@ impl Publishing<'_> {
             }
         }
         Ok(())
+    }
+
+    /// Queues a chunk's messages; those it did not build (nobody took their topic) count as
+    /// not written.
+    fn take_chunk(&mut self, chunk: Chunk, pending: &mut VecDeque<TopicMessage>) {
+        pending.extend(chunk.messages);
+        self.unsubscribed += chunk.skipped;
+    }
+
+    /// Tells the simulation thread which topics somebody takes now.
+    fn update_demand(&mut self) {
+        let always = self.recorder.is_some() || self.live.is_some();
+        for topic in TopicId::ALL {
+            let taken = always || self.publishers.has_subscriber(topic, self.node);
+            self.demand.set(topic, taken);
+        }
     }
 
     /// Records a message of a watched topic at the simulated time it arrived (the bench's
@@ -832,6 +863,12 @@ const CHUNKS_PER_BATCH: usize = 4;
 /// arrives.
 const LOOKAHEAD_CHUNKS: i64 = 3;
 
+/// One simulated chunk's messages, in due order, and how many it did not build.
+struct Chunk {
+    messages: Vec<TopicMessage>,
+    skipped: u64,
+}
+
 /// Chunks the simulation may run ahead of publication (bounded: flat memory, and the
 /// back-pressure of an unpaced run).
 const CHUNK_QUEUE: usize = 8;
@@ -849,7 +886,7 @@ struct Simulation {
     status: Arc<Mutex<SimulatorStatus>>,
     changes: smol::channel::Receiver<RuntimeChange>,
     refusals: smol::channel::Sender<String>,
-    chunks: smol::channel::Sender<Vec<TopicMessage>>,
+    chunks: smol::channel::Sender<Chunk>,
     stop: Arc<AtomicBool>,
     noise: Option<NoiseSchedule>,
 }
@@ -958,11 +995,15 @@ impl Simulation {
             let mut messages = Vec::new();
             self.builder
                 .push(&block, &self.engine, &status, &mut messages);
+            let chunk = Chunk {
+                messages,
+                skipped: self.builder.take_skipped(),
+            };
             simulated_ns += self.chunk_ns;
             let spent = began.elapsed();
             compute += spent;
             max_chunk = max_chunk.max(spent);
-            if self.chunks.send_blocking(messages).is_err() {
+            if self.chunks.send_blocking(chunk).is_err() {
                 break Ok(());
             }
         };
