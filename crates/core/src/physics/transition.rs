@@ -94,9 +94,6 @@ pub struct TransitionTable {
     maps: Vec<SampleMap>,
     /// The distinct mechanical maps the samples point to.
     mechanical_maps: Vec<MechanicalMap>,
-    /// Samples per mesh cycle, when a period holds a whole number of them (then samples that
-    /// far apart may share a mechanical map).
-    samples_per_mesh_cycle: Option<usize>,
     /// The tail's block-diagonal maps: each block's `len x len` matrix by columns, blocks in
     /// state order. Entry 0 (when present) is the one of the regular steps.
     tail_maps: Vec<Vec<f64>>,
@@ -139,24 +136,24 @@ impl TransitionTable {
             phase_step_rad: model.period_angle_rad() / samples as f64,
             maps: Vec::with_capacity(samples),
             mechanical_maps: Vec::new(),
-            samples_per_mesh_cycle: {
-                let cycles = model.period_mesh_cycles() as usize;
-                (cycles > 0 && samples % cycles == 0).then_some(samples / cycles)
-            },
             tail_maps: Vec::new(),
             regular_tail: None,
             state_len: layout.len,
             mech_len: layout.mech_len,
             blocks: layout.blocks.iter().map(|b| (b.start, b.len)).collect(),
         };
-        // The first healthy sample at each position of the mesh cycle: its mechanical map.
-        let mut shared: Vec<Option<usize>> = vec![None; table.samples_per_mesh_cycle.unwrap_or(0)];
+        // Samples per mesh cycle, when a period holds a whole number of them (then samples
+        // that far apart may share a mechanical map), and the map of the first healthy sample
+        // at each position of the cycle.
+        let cycles = model.period_mesh_cycles() as usize;
+        let samples_per_mesh_cycle =
+            (cycles > 0 && samples % cycles == 0).then_some(samples / cycles);
+        let mut shared: Vec<Option<usize>> = vec![None; samples_per_mesh_cycle.unwrap_or(0)];
         for index in 0..samples {
             let tail_map = table.tail_map_of(model, integrator, index);
             let (map, mechanical) = table.build_map(model, integrator, index, tail_map);
             let healthy = !map.touches_crack && !map.touches_fault;
-            let slot = table
-                .samples_per_mesh_cycle
+            let slot = samples_per_mesh_cycle
                 .filter(|_| healthy)
                 .map(|per_cycle| index % per_cycle);
             let canonical = slot.and_then(|slot| shared[slot]);

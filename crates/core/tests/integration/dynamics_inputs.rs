@@ -61,17 +61,23 @@ fn crack_growth_fast_equals_reference() {
     assert!((fast[50].crack_depth_m - 0.2e-3).abs() < 1e-6);
 }
 
-#[test]
-fn crack_setter_rebuilds_only_the_cracked_samples() {
+/// The seed model in fast mode at 60 N m and 2000 rpm with a crack of `depth_m`, settled.
+fn settled_fast_seed_model(depth_m: f64) -> DynamicsSimulator {
     let d = DynamicsParams::seed_model();
     let mut sim = DynamicsSimulator::new(
         model(&d),
         settings(IntegratorMode::Fast, 16),
-        InputSchedule::constant(60.0, 0.5e-3, 2000.0),
+        InputSchedule::constant(60.0, depth_m, 2000.0),
         crack_shape(),
     )
     .expect("builds");
     sim.settle().expect("settles");
+    sim
+}
+
+#[test]
+fn crack_setter_rebuilds_only_the_cracked_samples() {
+    let mut sim = settled_fast_seed_model(0.5e-3);
     let cracked = sim.table().expect("integer period").cracked_samples();
     // The cracked pair is in contact eps = 1.63 of 25 mesh cycles: ~33 of 500 samples.
     assert!(
@@ -140,15 +146,7 @@ fn healthy_mesh_cycles_share_one_map_per_position() {
     // mesh cycles, so 20 samples per cycle. Samples that touch no cracked tooth see the same
     // coefficients as those one cycle apart and share their matrix; those that touch it keep
     // their own (a crack change rebuilds them, and only them).
-    let d = DynamicsParams::seed_model();
-    let mut sim = DynamicsSimulator::new(
-        model(&d),
-        settings(IntegratorMode::Fast, 16),
-        InputSchedule::constant(60.0, 1.2e-3, 2000.0),
-        crack_shape(),
-    )
-    .expect("builds");
-    sim.settle().expect("settles");
+    let mut sim = settled_fast_seed_model(1.2e-3);
     let table = sim.table().expect("integer period");
     assert_eq!(table.len(), 500);
     let cracked = table.cracked_samples();
