@@ -313,15 +313,30 @@ impl Gearbox {
     /// `block` (call [`Block::clear`] between blocks to keep memory flat).
     pub fn advance(&mut self, model_samples: usize, block: &mut Block) -> Result<(), SimError> {
         let fine_count = model_samples * self.fine_per_model;
-        self.fine.resize(fine_count, DynamicsSample::default());
-        self.dynamics.fill(&mut self.fine)?;
-        // Model samples: the dynamics samples that fall on the model grid.
-        for s in &self.fine {
-            if self.fine_in_model == 0 {
-                block.model.push(*s);
+        let fine: &[DynamicsSample] = if self.fine_per_model == 1 {
+            // The dynamics runs on the model grid: its samples go straight into the block (a
+            // copy of each 0.6 KB sample less).
+            let start = block.model.len();
+            block
+                .model
+                .resize(start + fine_count, DynamicsSample::default());
+            if let Err(e) = self.dynamics.fill(&mut block.model[start..]) {
+                block.model.truncate(start);
+                return Err(e.into());
             }
-            self.fine_in_model = (self.fine_in_model + 1) % self.fine_per_model;
-        }
+            &block.model[start..]
+        } else {
+            self.fine.resize(fine_count, DynamicsSample::default());
+            self.dynamics.fill(&mut self.fine)?;
+            // Model samples: the dynamics samples that fall on the model grid.
+            for s in &self.fine {
+                if self.fine_in_model == 0 {
+                    block.model.push(*s);
+                }
+                self.fine_in_model = (self.fine_in_model + 1) % self.fine_per_model;
+            }
+            &self.fine
+        };
         let base = self.next_fine_index;
         let end = base + fine_count as u64;
         let tracked = self.tracked_gear;
@@ -355,7 +370,7 @@ impl Gearbox {
                             .as_ref()
                             .expect("the previous block's last sample")
                     } else {
-                        &self.fine[(index - base) as usize]
+                        &fine[(index - base) as usize]
                     }
                 };
                 let a = at(k);
@@ -394,7 +409,7 @@ impl Gearbox {
                     block.features.push((side, features));
                 })?;
         }
-        self.previous_fine = self.fine.last().copied();
+        self.previous_fine = fine.last().copied();
         self.next_fine_index = end;
         Ok(())
     }

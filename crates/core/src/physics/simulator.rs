@@ -329,9 +329,9 @@ pub struct DynamicsSimulator {
     table: Option<TransitionTable>,
     table_index: usize,
     state: State,
-    /// Scratch: the state at the sample instant, the next state, the derivative.
+    /// Scratch: the state at the sample instant (the fast mode's product writes the next state
+    /// here and swaps it with `state`), the derivative.
     previous: State,
-    next: State,
     derivative: State,
     /// Global sample index; 0 is the first output sample.
     sample_index: i64,
@@ -391,7 +391,6 @@ impl DynamicsSimulator {
             table: None,
             table_index: 0,
             previous: state.clone(),
-            next: state.clone(),
             derivative: state.clone(),
             state,
             sample_index: start,
@@ -612,18 +611,20 @@ impl DynamicsSimulator {
         if self.sample_index >= self.inputs_fixed_until {
             self.read_inputs()?;
         }
-        self.previous.copy_from_slice(&self.state);
         let (phase, periods) = (self.phase_rad, self.periods);
+        // After the match `self.previous` holds the state at this sample's instant (the
+        // outputs' `z`) and `self.state` the next one.
         let (coefficients, cracked) = match (&self.table, self.status) {
             (Some(table), FastModeStatus::Table) => {
                 let map = table.map(self.table_index);
                 let (c, cracked) = (map.coefficients, map.cracked_in_contact);
                 table.step(
                     self.table_index,
-                    &mut self.state,
+                    &self.state,
                     self.forcing_mps2,
-                    &mut self.next,
+                    &mut self.previous,
                 );
+                std::mem::swap(&mut self.state, &mut self.previous);
                 self.table_index += 1;
                 if self.table_index == table.len() {
                     self.table_index = 0;
@@ -633,6 +634,7 @@ impl DynamicsSimulator {
                 (c, cracked)
             }
             _ => {
+                self.previous.copy_from_slice(&self.state);
                 let span = SampleSpan {
                     phase_rad: self.phase_rad,
                     speed_start_rad_s: self.speed_rad_s,

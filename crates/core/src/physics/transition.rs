@@ -377,10 +377,10 @@ impl TransitionTable {
         self.maps.iter().filter(|m| m.touches_crack).count()
     }
 
-    /// `z <- Phi_index z + g_index forcing (+ h_index)`, with `next` a scratch of the state's
-    /// length.
+    /// `next <- Phi_index state + g_index forcing (+ h_index)`; `state` is left as it was (the
+    /// caller swaps the two buffers, which saves copying the state back on the hot path).
     #[inline(always)]
-    pub fn step(&self, index: usize, state: &mut [f64], forcing_mps2: f64, next: &mut [f64]) {
+    pub fn step(&self, index: usize, state: &[f64], forcing_mps2: f64, next: &mut [f64]) {
         let map = &self.maps[index];
         let mechanical = &self.mechanical_maps[map.mechanical_map];
         let n = self.state_len;
@@ -433,6 +433,5 @@ impl TransitionTable {
                 }
             }
         }
-        state.copy_from_slice(next);
     }
 }
