@@ -104,6 +104,17 @@ def rss_kib(pid):
     return None
 
 
+def rss_split_kib(pid):
+    """(RssAnon, RssFile) of /proc/PID/status: heap and stacks against mapped files (the
+    binary's and libraries' pages, touched once and bounded)."""
+    parts = {}
+    for line in Path(f"/proc/{pid}/status").read_text().splitlines():
+        key = line.split(":")[0]
+        if key in ("RssAnon", "RssFile"):
+            parts[key] = int(line.split()[1])
+    return parts.get("RssAnon"), parts.get("RssFile")
+
+
 def slope_per_min(points):
     """Least-squares slope of (t_s, value) points, per minute."""
     if len(points) < 3:
@@ -248,6 +259,7 @@ def run(duration_s=3600.0, rss_period_s=10.0, churn_period_s=4.0, flood_s=3.0, p
     floods = []
     flood_threads = []
     pause = {}
+    rss_split = []
     next_rss = 0.0
     alive = True
     while True:
@@ -259,6 +271,7 @@ def run(duration_s=3600.0, rss_period_s=10.0, churn_period_s=4.0, flood_s=3.0, p
             break
         if t >= next_rss:
             rss.append((t, rss_kib(node.pid)))
+            rss_split.append((t, *rss_split_kib(node.pid)))
             next_rss += rss_period_s
             counts, _ = steady.snapshot()
             heap = statuses[-1][1].get("heap_in_use_bytes") if statuses else None
@@ -371,6 +384,18 @@ def run(duration_s=3600.0, rss_period_s=10.0, churn_period_s=4.0, flood_s=3.0, p
         figures["rss_mib"]["growth_after_first_flood"] = round(
             after_floods[-1]["median_mib"] - after_floods[0]["median_mib"], 1)
     figures["rss_series_mib"] = [(round(t), round(v / 1024, 1)) for t, v in rss]
+    steady_split = [(t, a, f) for t, a, f in rss_split if t >= warmup_s and a is not None]
+    if steady_split:
+        figures["rss_mib"]["anon_after_warmup"] = round(steady_split[0][1] / 1024, 2)
+        figures["rss_mib"]["anon_last"] = round(steady_split[-1][1] / 1024, 2)
+        figures["rss_mib"]["file_after_warmup"] = round(steady_split[0][2] / 1024, 2)
+        figures["rss_mib"]["file_last"] = round(steady_split[-1][2] / 1024, 2)
+        figures["rss_mib"]["anon_slope_kib_per_min_after_warmup"] = round(
+            slope_per_min([(t, a) for t, a, _ in steady_split]), 1)
+    figures["rss_split_series_mib"] = [(round(t), round(a / 1024, 2), round(f / 1024, 2))
+                                       for t, a, f in rss_split if a is not None]
+    figures["heap_series_mib"] = [(round(t), round(int(v["heap_in_use_bytes"]) / 1048576, 3))
+                                  for t, v in statuses[::60] if "heap_in_use_bytes" in v]
     # Rates and churn up to the pause (or the end).
     span_t = before_pause.get("t_s", end_t)
     counts_span = before_pause.get("counts", counts)
@@ -456,10 +481,11 @@ def main():
         return
     figures = run(a.duration_s, a.rss_period_s, a.churn_period_s, a.flood_s, a.pause_s, a.warmup_s,
                   domain=a.domain, stalled_reader=not a.no_stalled_reader)
-    series = figures.pop("rss_series_mib")
+    series = {key: figures.pop(key)
+              for key in ("rss_series_mib", "rss_split_series_mib", "heap_series_mib")}
     print(json.dumps(figures, indent=2))
     if a.json:
-        a.json.write_text(json.dumps({**figures, "rss_series_mib": series}, indent=2))
+        a.json.write_text(json.dumps({**figures, **series}, indent=2))
 
 
 if __name__ == "__main__":

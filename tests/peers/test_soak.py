@@ -31,7 +31,7 @@ def figures():
         domain=97,
         log=lambda line: None,
     )
-    print("\nsoak figures:", {k: v for k, v in result.items() if k != "rss_series_mib"})
+    print("\nsoak figures:", {k: v for k, v in result.items() if not k.endswith("_series_mib")})
     return result
 
 
