@@ -70,7 +70,7 @@ fn bench_engine(c: &mut Criterion) {
     for (name, sensors, preset) in [
         ("node_model", true, None),
         ("node_model_no_sensors", false, None),
-        // Off the model grid (26.667 kHz): the dynamics on a 40 kHz grid, interpolated.
+        // Off the model grid (80/3 kHz): sampled between the model samples (output maps).
         ("own_clock", true, Some(SensorPreset::Iis3dwb)),
     ] {
         let mut cfg = config(IntegratorMode::Fast);

@@ -8,7 +8,7 @@
 //! - `engine_node_model`: the same as the node and dataset runs build it (no band-limit states:
 //!   `ModelOutputs::GroundTruth`); its same-model ratio is to `fast_node_model`.
 //! - `engine_own_clock`: as `engine_node_model` with both sensors IIS3DWB (26.667 kHz, off the
-//!   model grid: interpolated on a 40 kHz dynamics grid).
+//!   model grid: sampled between the model samples, physics::off_grid).
 //! - `features`: one feature extractor alone (default window) on a 20 kHz signal, per channel.
 //! - `csv`, `bag`: `gearbox_sim simulate --out FILE` / `--bag DIR` with the driver sensor,
 //!   in-process; `dataset_run`: `gearbox_sim dataset` of one run on one worker. These time runs

@@ -30,6 +30,11 @@
 //! within 1e-12: crates/core/src/physics/transition.rs) changed every simulated output by
 //! rounding, at most 5.9e-13 of a column's largest value (`simulate --duration-s 0.5`, every
 //! column against the build before); both sets re-recorded, the stiffness CSV unchanged.
+//! Issue 10's off-grid clock (crates/core/src/physics/off_grid.rs) changed the IIS3DWB's
+//! outputs on purpose: its ODR is 80/3 kHz (was 26 667 Hz) and its samples are the RK4 states
+//! between the model samples instead of a quintic Hermite interpolation on a 40 kHz grid
+//! (`simulate_sensor.csv` and the dataset manifest, whose runs draw the iis3dwb, in both sets);
+//! every output without an IIS3DWB is unchanged.
 
 use std::path::Path;
 use std::process::Command;
@@ -285,7 +290,7 @@ const EXPECTED: &[(&str, &str)] = &[
     ),
     (
         "simulate_sensor.csv",
-        "cda2b7027a015ca0cb8c1ac9e69b17f8faaab489d1af9ae483235fc210d1a0c9",
+        "1a310fb8915b7eae40f9efa2daade53baf70094dc3c3b884b08f21768941f4f0",
     ),
     (
         "simulate_inputs.csv",
@@ -301,7 +306,7 @@ const EXPECTED: &[(&str, &str)] = &[
     ),
     (
         "dataset/manifest.json",
-        "acbdda442c5cdb10098ff6ac2d00ddbbd66a96863daa2bd7d5c5d02505844719",
+        "8de75a1ab968bde88a513f26dcdf0f8cabbd671245f5ffa433ae44b1dea9274b",
     ),
     (
         "repro/fig07_mesh_stiffness.csv",
@@ -353,7 +358,7 @@ const EXPECTED_SEED_MODEL: &[(&str, &str)] = &[
     ),
     (
         "simulate_sensor.csv",
-        "95a7c04a9f7f484f1f62fa6294ae35017dbc40b91bb5a4eb37f9f58c725cc232",
+        "625a2f954c4c60f5d45c2647f02ae5356d8dc900a303803120b0a36bed401bde",
     ),
     (
         "simulate_inputs.csv",
@@ -369,7 +374,7 @@ const EXPECTED_SEED_MODEL: &[(&str, &str)] = &[
     ),
     (
         "dataset/manifest.json",
-        "3b09bd442eb1857773631e5ba25d4371334ef4389e199825224bbd20804aad73",
+        "c7707d4826c6036ab08efc99801e1e8d83433fd435bc25fc32d90a7e1d11607e",
     ),
     (
         "repro/fig07_mesh_stiffness.csv",

@@ -7,8 +7,12 @@
 //! fitted sensor's anti-alias filter is an analog Butterworth modelled in the dynamics' state
 //! (docs/design/physics.md section 8.2), so the filtered acceleration is exact at every instant
 //! the dynamics reaches, with no fine grid. A sensor whose clock falls on the model's grid
-//! (output rate = model rate / k) takes every k-th model sample. Otherwise (the IIS3DWB's
-//! 26.667 kHz) the dynamics runs at twice the model rate (half the RK4 steps per sample: the
+//! (output rate = model rate / k) takes every k-th model sample. A clock commensurate with the
+//! grid (the IIS3DWB's 80/3 kHz: 4 samples every 3 model samples) is sampled between the model
+//! samples by the dynamics itself (`physics::off_grid`: the same RK4 over the part of the
+//! sample, an output map in the fast mode), exactly and at about the grid case's cost. Any
+//! other clock (e.g. 80/3 kHz against a 21 kHz model, or two sensors on different off-grid
+//! clocks) makes the dynamics run at twice the model rate (half the RK4 steps per sample: the
 //! same steps) and the sensor's instants are filled by quintic Hermite interpolation of the
 //! filtered acceleration and its two time derivatives, which the filter states give exactly;
 //! the interpolation error is about `(2 pi f / 40 kHz)^6 / 46080` of a line at `f` (2e-5 at the
@@ -25,7 +29,8 @@ pub mod sink;
 
 use crate::config::GearboxConfig;
 use crate::physics::{
-    DynamicsSample, DynamicsSimulator, GearSide, InputSchedule, PhysicsError, SensorLocation,
+    DynamicsSample, DynamicsSimulator, GearSide, InputSchedule, OffGridClock, OffGridSample,
+    PhysicsError, SensorLocation,
 };
 use crate::sensor::{Accelerometer, SensorError, SensorSample};
 use crate::signal::{FeatureExtractor, FeatureSet, SignalError};
@@ -61,6 +66,9 @@ struct Channel {
     whole_ratio: Option<u64>,
     /// Dynamics samples per sensor sample.
     ratio: f64,
+    /// Whether the dynamics samples this sensor on its own clock (off the model grid; the
+    /// simulator's off-grid samples) rather than at dynamics samples.
+    clocked: bool,
     extractor: FeatureExtractor,
     axis: usize,
     /// Scratch: the filtered accelerations at this block's sensor instants, the features'
@@ -113,6 +121,8 @@ pub struct Gearbox {
     /// Index (since t = 0) of the first dynamics sample of the next block.
     next_fine_index: u64,
     fine_in_model: usize,
+    /// Scratch: the dynamics' off-grid clock samples of this block.
+    off_grid_samples: Vec<OffGridSample>,
 }
 
 /// Whether `value` is a whole number (to 1e-9 relative).
@@ -167,10 +177,27 @@ impl Gearbox {
             })?;
             sensors.push((slot, side, sensor_config, sensor));
         }
-        // A clock off the model grid is interpolated on a grid twice as fine (same RK4 steps).
-        let off_grid = sensors
+        // A clock off the model grid: when all such sensors share one clock commensurate with
+        // the grid (the IIS3DWB's 80/3 kHz against 20 kHz), the dynamics samples it exactly
+        // between its samples (physics::off_grid); else it is interpolated on a grid twice as
+        // fine (same RK4 steps).
+        let off_grid_rates: Vec<f64> = sensors
             .iter()
-            .any(|(.., c, _)| whole(model_rate_hz / c.output_rate_hz).is_none());
+            .map(|(.., c, _)| c.output_rate_hz)
+            .filter(|&rate| whole(model_rate_hz / rate).is_none())
+            .collect();
+        let clock = off_grid_rates
+            .first()
+            .filter(|&&rate| off_grid_rates.iter().all(|&r| r == rate))
+            .and_then(|&rate| {
+                let slots = sensors
+                    .iter()
+                    .filter(|(.., c, _)| c.output_rate_hz == rate)
+                    .map(|(slot, ..)| *slot)
+                    .collect();
+                OffGridClock::from_rates(model_rate_hz, rate, slots)
+            });
+        let off_grid = !off_grid_rates.is_empty() && clock.is_none();
         let fine_per_model = if off_grid && oversampling.is_multiple_of(2) {
             2
         } else {
@@ -187,11 +214,15 @@ impl Gearbox {
         dynamics_config.dynamics.sensor_filters = sensors
             .iter()
             .map(|(_, side, c, _)| {
-                let on_grid = whole(fine_rate_hz / c.output_rate_hz).is_some();
+                let on_grid = whole(fine_rate_hz / c.output_rate_hz).is_some() || clock.is_some();
                 Accelerometer::model_filter(c, config.sensor_location(*side), !on_grid)
             })
             .collect();
         let mut dynamics = dynamics_config.dynamics_simulator(schedule)?;
+        let clocked_slots = clock.as_ref().map_or(Vec::new(), |c| c.slots.clone());
+        if let Some(clock) = clock {
+            dynamics.set_off_grid_clock(clock)?;
+        }
         dynamics.settle()?;
         let tracked_gear = config.crack.gear;
         let mut channels = Vec::new();
@@ -206,6 +237,7 @@ impl Gearbox {
                 filter_slot,
                 whole_ratio: whole(ratio),
                 ratio,
+                clocked: clocked_slots.contains(&filter_slot),
                 extractor,
                 axis: config.features.axis.index(),
                 filtered: Vec::new(),
@@ -224,6 +256,7 @@ impl Gearbox {
             previous_fine: None,
             next_fine_index: 0,
             fine_in_model: 0,
+            off_grid_samples: Vec::new(),
         })
     }
 
@@ -345,12 +378,27 @@ impl Gearbox {
             GearSide::Driven => s.driven_angle_rad,
         };
         let step_s = 1.0 / self.fine_rate_hz;
+        self.off_grid_samples.clear();
+        self.dynamics
+            .take_off_grid_samples(&mut self.off_grid_samples);
         for channel in &mut self.channels {
             channel.filtered.clear();
             channel.angles.clear();
             let slot = channel.filter_slot;
             let mut n = channel.sensor.samples_emitted();
-            loop {
+            if channel.clocked {
+                for s in &self.off_grid_samples {
+                    debug_assert_eq!(s.sensor_index, n, "the clock's samples in order");
+                    let [x, y] = s.filtered_mps2[slot];
+                    channel.filtered.push([x, y, 0.0]);
+                    channel.angles.push(match tracked {
+                        GearSide::Driver => s.driver_angle_rad,
+                        GearSide::Driven => s.driven_angle_rad,
+                    });
+                    n += 1;
+                }
+            }
+            while !channel.clocked {
                 // Sensor sample n falls at dynamics position n * ratio (sample 0 at t = 0).
                 let (k, theta) = match channel.whole_ratio {
                     Some(m) => (n * m, 0.0),

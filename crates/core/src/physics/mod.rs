@@ -16,6 +16,7 @@ pub mod integrator;
 pub mod involute;
 pub mod lumped_model;
 pub mod mesh_stiffness;
+pub mod off_grid;
 pub mod params;
 pub mod simulator;
 pub mod stiffness_table;
@@ -38,6 +39,7 @@ pub use integrator::{SampleSpan, SplitStepRk4};
 pub use involute::{GearGeometry, PairGeometry};
 pub use lumped_model::{LumpedModel, MeshCoefficients, State};
 pub use mesh_stiffness::{MeshContact, MeshStiffness, PairStiffness, ToothStiffness};
+pub use off_grid::{OffGridClock, OffGridSample};
 pub use params::{GearPairParams, GearSide, MaterialParams, RootModel, ToothCrack};
 pub use simulator::{
     CrackShape, DynamicsSample, DynamicsSimulator, FastModeStatus, IntegratorMode, SimulationParams,

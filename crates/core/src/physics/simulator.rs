@@ -19,6 +19,7 @@ use super::lumped_model::{
     DRIVEN_X, DRIVEN_Y, DRIVER_X, DRIVER_Y, HOUSING_VELOCITY, HOUSING_X, HOUSING_Y, LumpedModel,
     MeshCoefficients, RELATIVE_ROTATION, STATE_LEN, State, VELOCITY, mesh_deflection_m,
 };
+use super::off_grid::{MAX_CLOCK_DENOMINATOR, OffGridClock, OffGridSample, partial_steps};
 use super::params::ToothCrack;
 use super::tooth_fault::ToothFault;
 use super::transition::TransitionTable;
@@ -356,6 +357,22 @@ pub struct DynamicsSimulator {
     tooth_base_periods: i64,
     period_angle_rad: f64,
     gear_ratio: f64,
+    /// The sensor samples between the model samples, when a sensor clock is off the grid.
+    off_grid: Option<OffGridRuntime>,
+}
+
+/// What the simulator keeps for an off-grid clock (see [`super::off_grid`]).
+#[derive(Debug, Clone)]
+struct OffGridRuntime {
+    clock: OffGridClock,
+    /// The partial spans' RK4 (index `j - 1`), off the fast path.
+    integrators: Vec<SplitStepRk4>,
+    /// Scratch: the state advanced over a partial span, its derivative, the outputs.
+    side: State,
+    side_derivative: State,
+    values: Vec<f64>,
+    /// The clock's samples produced and not yet taken.
+    samples: Vec<OffGridSample>,
 }
 
 fn rpm_to_rad_s(rpm: f64) -> f64 {
@@ -412,6 +429,7 @@ impl DynamicsSimulator {
             tooth_base_periods: periods,
             period_angle_rad: period,
             gear_ratio: f64::from(model.teeth().0) / f64::from(model.teeth().1),
+            off_grid: None,
             model,
             settings,
             schedule,
@@ -589,6 +607,9 @@ impl DynamicsSimulator {
             h,
             self.phase_rad,
         );
+        if let (Some(table), Some(off_grid)) = (&mut self.table, &self.off_grid) {
+            table.build_off_grid(&self.model, &off_grid.clock, self.settings.oversampling);
+        }
         self.table_index = 0;
         self.status = if self.table.is_some() {
             self.stats.table_builds += 1;
@@ -612,10 +633,18 @@ impl DynamicsSimulator {
             self.read_inputs()?;
         }
         let (phase, periods) = (self.phase_rad, self.periods);
+        let span = SampleSpan {
+            phase_rad: self.phase_rad,
+            speed_start_rad_s: self.speed_rad_s,
+            speed_end_rad_s: self.next_speed_rad_s,
+            duration_s: self.settings.sample_period_s(),
+        };
+        let mut table_index = None;
         // After the match `self.previous` holds the state at this sample's instant (the
         // outputs' `z`) and `self.state` the next one.
         let (coefficients, cracked) = match (&self.table, self.status) {
             (Some(table), FastModeStatus::Table) => {
+                table_index = Some(self.table_index);
                 let map = table.map(self.table_index);
                 let (c, cracked) = (map.coefficients, map.cracked_in_contact);
                 table.step(
@@ -635,12 +664,6 @@ impl DynamicsSimulator {
             }
             _ => {
                 self.previous.copy_from_slice(&self.state);
-                let span = SampleSpan {
-                    phase_rad: self.phase_rad,
-                    speed_start_rad_s: self.speed_rad_s,
-                    speed_end_rad_s: self.next_speed_rad_s,
-                    duration_s: self.settings.sample_period_s(),
-                };
                 if self.settings.integrator == IntegratorMode::Fast {
                     self.stats.fallback_samples += 1;
                 }
@@ -665,9 +688,141 @@ impl DynamicsSimulator {
         }
         let z = std::mem::take(&mut self.previous);
         self.output(slot, &z, &coefficients, cracked, phase, periods);
+        if self.off_grid.is_some() {
+            self.off_grid_samples(slot, &z, &span, table_index, periods);
+        }
         self.previous = z;
         self.sample_index += 1;
         Ok(())
+    }
+
+    /// Produces the off-grid clock's samples in this sample (`z` the state at its start).
+    fn off_grid_samples(
+        &mut self,
+        sample: &DynamicsSample,
+        z: &[f64],
+        span: &SampleSpan,
+        table_index: Option<usize>,
+        periods: i64,
+    ) {
+        let Some(off_grid) = &mut self.off_grid else {
+            return;
+        };
+        let q = off_grid.clock.sensor_samples;
+        let h = self.settings.sample_period_s();
+        let layout = self.model.layout();
+        for (n, j) in off_grid.clock.instants_in(self.sample_index) {
+            let mut filtered_mps2 = [[0.0; 2]; MAX_SENSOR_FILTERS];
+            let tau_s = j as f64 * h / q as f64;
+            if j == 0 {
+                for &slot in &off_grid.clock.slots {
+                    let f = &sample.sensor_filtered_accel[slot];
+                    filtered_mps2[slot] = [f[0][0], f[1][0]];
+                }
+            } else {
+                let values = &mut off_grid.values;
+                match (table_index, &self.table) {
+                    (Some(index), Some(table)) => {
+                        table.off_grid_outputs(index, j as usize, z, self.forcing_mps2, values)
+                    }
+                    _ => {
+                        // The same partial span integrated from the state.
+                        let partial = SampleSpan {
+                            duration_s: tau_s,
+                            speed_end_rad_s: span.speed_at(tau_s),
+                            ..*span
+                        };
+                        let at_instant = SampleSpan {
+                            phase_rad: span.phase_at(tau_s),
+                            speed_start_rad_s: span.speed_at(tau_s),
+                            duration_s: h - tau_s,
+                            ..*span
+                        };
+                        let integrator = &mut off_grid.integrators[j as usize - 1];
+                        off_grid.side.copy_from_slice(z);
+                        integrator.advance(
+                            &self.model,
+                            &partial,
+                            &mut off_grid.side,
+                            self.forcing_mps2,
+                        );
+                        let c = integrator.start_coefficients(&self.model, &at_instant);
+                        self.model.derivative_into(
+                            &c,
+                            &off_grid.side,
+                            self.forcing_mps2,
+                            &mut off_grid.side_derivative,
+                        );
+                        for (s, &slot) in off_grid.clock.slots.iter().enumerate() {
+                            for axis in 0..2 {
+                                values[2 * s + axis] = layout.sensor_kinematics(
+                                    slot,
+                                    axis,
+                                    &off_grid.side,
+                                    &off_grid.side_derivative,
+                                )[0];
+                            }
+                        }
+                    }
+                }
+                for (s, &slot) in off_grid.clock.slots.iter().enumerate() {
+                    filtered_mps2[slot] = [values[2 * s], values[2 * s + 1]];
+                }
+            }
+            let driver_angle_rad = periods as f64 * self.period_angle_rad + span.phase_at(tau_s);
+            off_grid.samples.push(OffGridSample {
+                sensor_index: n,
+                filtered_mps2,
+                driver_angle_rad,
+                driven_angle_rad: driver_angle_rad * self.gear_ratio,
+            });
+        }
+    }
+
+    /// Samples a sensor clock off the model grid from now on ([`super::off_grid`]): each model
+    /// sample then also produces the clock's samples in it, taken with
+    /// [`Self::take_off_grid_samples`]. The clock's slots must be sensor filters of the model
+    /// (without rates: values only).
+    pub fn set_off_grid_clock(&mut self, clock: OffGridClock) -> Result<(), PhysicsError> {
+        let filters = self.model.layout().sensor_filter_count();
+        if clock.sensor_samples < 2
+            || clock.sensor_samples > MAX_CLOCK_DENOMINATOR
+            || clock.model_samples == 0
+            || clock.slots.is_empty()
+            || clock.slots.iter().any(|&slot| slot >= filters)
+        {
+            return Err(PhysicsError::InvalidInput {
+                field: "off-grid clock",
+                reason: format!(
+                    "{} model samples per {} sensor samples on filter slots {:?} (the model has {filters} sensor filters; 2 to {MAX_CLOCK_DENOMINATOR} sensor samples)",
+                    clock.model_samples, clock.sensor_samples, clock.slots
+                ),
+            });
+        }
+        let n = self.model.state_len();
+        let q = clock.sensor_samples;
+        if let Some(table) = &mut self.table {
+            table.build_off_grid(&self.model, &clock, self.settings.oversampling);
+        }
+        self.off_grid = Some(OffGridRuntime {
+            integrators: (1..q)
+                .map(|j| SplitStepRk4::new(partial_steps(self.settings.oversampling, j, q)))
+                .collect(),
+            side: vec![0.0; n],
+            side_derivative: vec![0.0; n],
+            values: vec![0.0; 2 * clock.slots.len()],
+            samples: Vec::new(),
+            clock,
+        });
+        Ok(())
+    }
+
+    /// The off-grid clock's samples produced since the last call, in order (empty without a
+    /// clock).
+    pub fn take_off_grid_samples(&mut self, into: &mut Vec<OffGridSample>) {
+        if let Some(off_grid) = &mut self.off_grid {
+            into.append(&mut off_grid.samples);
+        }
     }
 
     /// Tooth numbers of pair 0 of the phase frame after `periods` periods.

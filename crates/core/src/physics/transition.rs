@@ -19,6 +19,7 @@
 
 use super::integrator::{SampleSpan, SplitStepRk4};
 use super::lumped_model::{LumpedModel, MeshCoefficients};
+use super::off_grid::{OffGridClock, partial_steps};
 
 /// The map of one output sample. With `n` the state length and `m` the length of the gear
 /// pair + rigid housing part, `z_{n+1} = [Phi G] z_n + g f`: the first `m` columns of the map
@@ -81,6 +82,9 @@ impl MechanicalMap {
 /// differ, and each keeps its own.
 pub const SHARED_MAP_TOLERANCE: f64 = 1e-12;
 
+/// Most rows of an off-grid output map: two axes of each sensor filter.
+const OUTPUT_ROWS: usize = 2 * super::MAX_SENSOR_FILTERS;
+
 /// Rows of the map product kept in registers at once.
 const ROW_BLOCK: usize = 8;
 
@@ -102,6 +106,58 @@ pub struct TransitionTable {
     mech_len: usize,
     /// (start, len) of each tail block.
     blocks: Vec<(usize, usize)>,
+    /// The output maps of the sensor samples between the model samples (an off-grid clock).
+    off_grid: Option<OffGridMaps>,
+}
+
+/// The sensor values `j / q` of a sample after its start, as a map of the state at the start:
+/// `y = M z + m_f f (+ m_h)`, one row per (slot, axis) of the clock (docs: [`super::off_grid`]).
+#[derive(Debug, Clone)]
+struct OutputMap {
+    /// `rows x n`, column after column (the product then sums every row at once).
+    matrix: Vec<f64>,
+    forcing: Vec<f64>,
+    /// The eccentricity's part (its force's response and its direct term), when there is one.
+    transmission_error: Option<Vec<f64>>,
+}
+
+#[derive(Debug, Clone)]
+struct OffGridMaps {
+    clock: OffGridClock,
+    /// The split-step RK4 of each fraction `j / q` (index `j - 1`).
+    integrators: Vec<SplitStepRk4>,
+    /// The distinct maps: fractions at the same position of healthy mesh cycles share one, as
+    /// the mechanical maps do.
+    maps: Vec<OutputMap>,
+    /// Which map sample `k`'s fraction `j` uses, at `k (q - 1) + j - 1`.
+    map_of: Vec<usize>,
+}
+
+impl OutputMap {
+    /// Whether `other` equals this map within [`SHARED_MAP_TOLERANCE`] of each row's largest
+    /// entry (matrix, forcing and eccentricity parts).
+    fn agrees_with(&self, other: &OutputMap) -> bool {
+        let rows = self.forcing.len();
+        let parts = |m: &OutputMap| {
+            let mut parts: Vec<Vec<f64>> = (0..rows)
+                .map(|r| m.matrix.iter().skip(r).step_by(rows).copied().collect())
+                .collect();
+            parts.push(m.forcing.clone());
+            if let Some(h) = &m.transmission_error {
+                parts.push(h.clone());
+            }
+            parts
+        };
+        let (a, b) = (parts(self), parts(other));
+        a.len() == b.len()
+            && a.iter().zip(&b).all(|(a, b)| {
+                let scale = a.iter().fold(0.0_f64, |m, x| m.max(x.abs()));
+                a.len() == b.len()
+                    && a.iter()
+                        .zip(b)
+                        .all(|(x, y)| (x - y).abs() <= SHARED_MAP_TOLERANCE * scale)
+            })
+    }
 }
 
 impl TransitionTable {
@@ -141,6 +197,7 @@ impl TransitionTable {
             state_len: layout.len,
             mech_len: layout.mech_len,
             blocks: layout.blocks.iter().map(|b| (b.start, b.len)).collect(),
+            off_grid: None,
         };
         // Samples per mesh cycle, when a period holds a whole number of them (then samples
         // that far apart may share a mechanical map), and the map of the first healthy sample
@@ -279,6 +336,192 @@ impl TransitionTable {
             mechanical_map: id,
             ..map
         };
+        if let Some(mut off_grid) = self.off_grid.take() {
+            // A cracked or faulted sample's maps are its own.
+            let q = off_grid.clock.sensor_samples as usize;
+            for j in 1..q {
+                let id = off_grid.map_of[index * (q - 1) + j - 1];
+                off_grid.maps[id] = self.output_map(model, &mut off_grid, index, j);
+            }
+            self.off_grid = Some(off_grid);
+        }
+    }
+
+    /// Builds the output maps of `clock`'s samples between the model samples, for every sample
+    /// of the period (`q - 1` each), with `steps_per_sample` RK4 steps per whole sample.
+    pub fn build_off_grid(
+        &mut self,
+        model: &LumpedModel,
+        clock: &OffGridClock,
+        steps_per_sample: u32,
+    ) {
+        let q = clock.sensor_samples as usize;
+        let mut off_grid = OffGridMaps {
+            clock: clock.clone(),
+            integrators: (1..q as u64)
+                .map(|j| SplitStepRk4::new(partial_steps(steps_per_sample, j, q as u64)))
+                .collect(),
+            maps: Vec::new(),
+            map_of: Vec::with_capacity(self.maps.len() * (q - 1)),
+        };
+        let samples = self.maps.len();
+        let cycles = model.period_mesh_cycles() as usize;
+        let per_cycle = (cycles > 0 && samples.is_multiple_of(cycles)).then_some(samples / cycles);
+        let mut shared: Vec<Option<usize>> = vec![None; per_cycle.unwrap_or(0) * (q - 1)];
+        for index in 0..samples {
+            let healthy = !self.maps[index].touches_crack && !self.maps[index].touches_fault;
+            for j in 1..q {
+                let map = self.output_map(model, &mut off_grid, index, j);
+                let slot = per_cycle
+                    .filter(|_| healthy)
+                    .map(|per_cycle| (index % per_cycle) * (q - 1) + j - 1);
+                let id = match slot.and_then(|slot| shared[slot]) {
+                    Some(id) if off_grid.maps[id].agrees_with(&map) => id,
+                    _ => {
+                        off_grid.maps.push(map);
+                        let id = off_grid.maps.len() - 1;
+                        if let Some(slot) = slot
+                            && shared[slot].is_none()
+                        {
+                            shared[slot] = Some(id);
+                        }
+                        id
+                    }
+                };
+                off_grid.map_of.push(id);
+            }
+        }
+        self.off_grid = Some(off_grid);
+    }
+
+    /// The output map of fraction `j / q` of sample `index`: the partial span's RK4 applied to
+    /// the identity (and to the forcing and the eccentricity's force alone), then the sensor
+    /// filters' outputs of each column with the coefficients at the instant.
+    fn output_map(
+        &self,
+        model: &LumpedModel,
+        off_grid: &mut OffGridMaps,
+        index: usize,
+        j: usize,
+    ) -> OutputMap {
+        let n = self.state_len;
+        let q = off_grid.clock.sensor_samples as usize;
+        let span = self.span_of(index);
+        let tau_s = j as f64 * self.sample_period_s / q as f64;
+        let partial = SampleSpan {
+            duration_s: tau_s,
+            speed_end_rad_s: span.speed_at(tau_s),
+            ..span
+        };
+        let at_instant = SampleSpan {
+            phase_rad: span.phase_at(tau_s),
+            speed_start_rad_s: span.speed_at(tau_s),
+            duration_s: self.sample_period_s - tau_s,
+            ..span
+        };
+        let eccentric = !model.eccentricity().is_zero();
+        let extra = 1 + usize::from(eccentric);
+        let mut columns = vec![vec![0.0; n]; n + extra];
+        for (i, column) in columns.iter_mut().take(n).enumerate() {
+            column[i] = 1.0;
+        }
+        let mut forcings = vec![0.0; n + extra];
+        forcings[n] = 1.0;
+        let mut errors = vec![false; n + extra];
+        if eccentric {
+            errors[n + 1] = true;
+        }
+        let integrator = &mut off_grid.integrators[j - 1];
+        integrator.advance_columns(model, &partial, &mut columns, &forcings, &errors);
+        let c = integrator.start_coefficients(model, &at_instant);
+        let layout = model.layout();
+        let slots = &off_grid.clock.slots;
+        let rows = 2 * slots.len();
+        // The outputs are linear in the state and the forcing but for the eccentricity's direct
+        // term (the derivative of a zero state), which goes with the eccentricity's column.
+        let mut direct = vec![0.0; n];
+        model.derivative_into(&c, &vec![0.0; n], 0.0, &mut direct);
+        let mut derivative = vec![0.0; n];
+        let mut outputs = |z: &[f64], forcing: f64, with_direct: bool| -> Vec<f64> {
+            model.derivative_into(&c, z, forcing, &mut derivative);
+            if !with_direct {
+                for (d, d0) in derivative.iter_mut().zip(&direct) {
+                    *d -= d0;
+                }
+            }
+            slots
+                .iter()
+                .flat_map(|&slot| (0..2).map(move |axis| (slot, axis)))
+                .map(|(slot, axis)| layout.sensor_kinematics(slot, axis, z, &derivative)[0])
+                .collect()
+        };
+        let mut matrix = vec![0.0; rows * n];
+        for (i, column) in columns.iter().take(n).enumerate() {
+            for (r, y) in outputs(column, 0.0, false).into_iter().enumerate() {
+                matrix[i * rows + r] = y;
+            }
+        }
+        let forcing = outputs(&columns[n], 1.0, false);
+        let transmission_error = eccentric.then(|| outputs(&columns[n + 1], 0.0, true));
+        OutputMap {
+            matrix,
+            forcing,
+            transmission_error,
+        }
+    }
+
+    /// The clock's sensor values `j / q` (0 < j < q) of sample `index` after its start, from the
+    /// state `state` at its start: `out[2 s + axis]` for the clock's slot `s`.
+    pub fn off_grid_outputs(
+        &self,
+        index: usize,
+        j: usize,
+        state: &[f64],
+        forcing_mps2: f64,
+        out: &mut [f64],
+    ) {
+        let off_grid = self
+            .off_grid
+            .as_ref()
+            .expect("built with an off-grid clock");
+        let q = off_grid.clock.sensor_samples as usize;
+        let map = &off_grid.maps[off_grid.map_of[index * (q - 1) + j - 1]];
+        let rows = map.forcing.len();
+        // Every row at once in registers (at most 2 axes x MAX_SENSOR_FILTERS rows).
+        let mut acc = [0.0; OUTPUT_ROWS];
+        for (a, f) in acc.iter_mut().zip(&map.forcing) {
+            *a = f * forcing_mps2;
+        }
+        if let Some(h) = &map.transmission_error {
+            for (a, h) in acc.iter_mut().zip(h) {
+                *a += h;
+            }
+        }
+        if rows == OUTPUT_ROWS {
+            for (column, &x) in map.matrix.chunks_exact(OUTPUT_ROWS).zip(state) {
+                let column: &[f64; OUTPUT_ROWS] = column.try_into().expect("a whole column");
+                for r in 0..OUTPUT_ROWS {
+                    acc[r] += column[r] * x;
+                }
+            }
+        } else {
+            for (column, &x) in map.matrix.chunks_exact(rows).zip(state) {
+                for (a, v) in acc.iter_mut().zip(column) {
+                    *a += v * x;
+                }
+            }
+        }
+        out[..rows].copy_from_slice(&acc[..rows]);
+    }
+
+    /// Distinct output maps of the off-grid clock held (0 without one).
+    pub fn off_grid_map_count(&self) -> usize {
+        self.off_grid.as_ref().map_or(0, |o| o.maps.len())
+    }
+
+    /// Whether the output maps of `clock` are built.
+    pub fn has_off_grid(&self, clock: &OffGridClock) -> bool {
+        self.off_grid.as_ref().is_some_and(|o| &o.clock == clock)
     }
 
     /// Rebuilds the maps that depend on the crack (after [`LumpedModel::set_cracks`]).
@@ -361,9 +604,21 @@ impl TransitionTable {
             .iter()
             .map(|m| (m.columns.len() + m.forcing_response.len()) * 8)
             .sum();
+        let off_grid: usize = self.off_grid.as_ref().map_or(0, |o| {
+            o.maps
+                .iter()
+                .map(|m| {
+                    (m.matrix.len()
+                        + m.forcing.len()
+                        + m.transmission_error.as_ref().map_or(0, Vec::len))
+                        * 8
+                })
+                .sum()
+        });
         self.maps.len() * per_map
             + mechanical
             + self.tail_maps.iter().map(|t| t.len() * 8).sum::<usize>()
+            + off_grid
     }
 
     /// Distinct mechanical maps held (samples at the same position of healthy mesh cycles

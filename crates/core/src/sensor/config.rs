@@ -117,7 +117,7 @@ pub struct AccelerometerConfig {
     /// The preset the other fields were filled from; it also limits `full_scale_g` to the
     /// part's selectable ranges. Changing it alone changes no other field (default: iis3dwb).
     pub preset: SensorPreset,
-    /// Output data rate, Hz (default: 26667.0, the IIS3DWB ODR).
+    /// Output data rate, Hz (default: 80000 / 3, the IIS3DWB ODR of 26.667 kHz).
     pub output_rate_hz: f64,
     /// -3 dB bandwidth, Hz: the corner of the anti-alias Butterworth and the bandwidth of the
     /// white noise (default: 6300.0).

@@ -2,7 +2,8 @@
 //!
 //! Numbers from the manufacturers' datasheets (summarised in `docs/design/signal.md`):
 //! - **ST IIS3DWB** (datasheet "IIS3DWB: ultra-wide bandwidth, low-noise, 3-axis digital
-//!   vibration sensor", STMicroelectronics): ODR 26.667 kHz; frequency response flat to about
+//!   vibration sensor", STMicroelectronics): ODR 26.667 kHz (taken as 80/3 kHz, 4 samples per
+//!   3 of the 20 kHz model grid); frequency response flat to about
 //!   6.3 kHz (the -3 dB edge used here); noise density 75 ug/sqrt(Hz) in 3-axis mode; full scale
 //!   +-2/4/8/16 g selectable; 16-bit output (0.061 mg/LSB at +-2 g ... 0.488 mg/LSB at +-16 g).
 //! - **ADI ADXL1002** (datasheet "ADXL1002: low noise, high frequency +-50 g MEMS
@@ -91,7 +92,7 @@ impl SensorPreset {
     pub fn datasheet(self) -> PresetDatasheet {
         match self {
             SensorPreset::Iis3dwb => PresetDatasheet {
-                output_rate_hz: 26_667.0,
+                output_rate_hz: 80_000.0 / 3.0,
                 bandwidth_hz: 6_300.0,
                 noise_density_ug_per_sqrt_hz: 75.0,
                 full_scale_g: Some(16.0),

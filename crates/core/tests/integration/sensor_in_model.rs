@@ -134,8 +134,8 @@ fn engine_run(config: &GearboxConfig, model_samples: usize) -> Block {
 }
 
 /// The fast mode reproduces the reference integrator on what the sensors take, on the model's
-/// grid (ADXL1002, 20 kHz) and off it (IIS3DWB, 26.667 kHz, interpolated): within 1e-6
-/// (issue 10 item 4; bench's measure).
+/// grid (ADXL1002, 20 kHz) and off it (IIS3DWB, 80/3 kHz, between the model samples): within
+/// 1e-6 (issue 10 item 4; bench's measure).
 #[test]
 fn sensor_inputs_fast_match_reference() {
     for preset in [SensorPreset::Adxl1002, SensorPreset::Iis3dwb] {
@@ -164,27 +164,83 @@ fn sensor_inputs_fast_match_reference() {
     }
 }
 
-/// Off the model grid the sensor's samples are interpolated (quintic Hermite on a 40 kHz
-/// grid). A dynamics run whose output instants are the sensor's own (26.667 kHz, an RK4 step
-/// of 1/320 kHz as well) gives the same filtered acceleration to the interpolation error
-/// documented in `sim` (2e-5 of a line at the 6.3 kHz corner) plus the two grids' RK4 error.
+/// An IIS3DWB at the driven gear beside an ADXL1002 at the driver (one clock off the grid, one
+/// on it), the crack deepened while running: the output maps of the cracked samples are
+/// rebuilt with the mechanical ones, so the fast mode still follows the reference (1e-8 on the
+/// model grid, issue 10 item 4); healthy mesh cycles share their output maps.
 #[test]
-fn off_grid_sensor_clock_matches_direct_sampling() {
-    let config = engine_config(SensorPreset::Iis3dwb, IntegratorMode::Fast);
+fn off_grid_clock_follows_a_crack_change_beside_an_on_grid_sensor() {
+    let run = |mode| {
+        let mut config = engine_config(SensorPreset::Adxl1002, mode);
+        config.sensors.driven.preset = SensorPreset::Iis3dwb;
+        let mut engine = Gearbox::new(&config, config.constant_inputs()).unwrap();
+        let mut all = Block::default();
+        let mut block = Block::default();
+        for i in 0..8 {
+            if i == 4 {
+                engine.set_crack_depth_m(2.0e-3).unwrap();
+            }
+            block.clear();
+            engine.advance(250, &mut block).unwrap();
+            for side in 0..2 {
+                all.sensor_inputs[side].extend_from_slice(&block.sensor_inputs[side]);
+            }
+        }
+        let table = engine
+            .dynamics()
+            .table()
+            .map(|t| (t.len(), t.off_grid_map_count(), t.cracked_samples()));
+        (all, table)
+    };
+    let (fast, table) = run(IntegratorMode::Fast);
+    let (reference, _) = run(IntegratorMode::Reference);
+    // 2000 model samples: 2000 ADXL1002 samples and 2667 IIS3DWB ones.
+    assert_eq!(fast.sensor_inputs[0].len(), 2000);
+    assert_eq!(fast.sensor_inputs[1].len(), 2667);
+    for side in 0..2 {
+        assert_eq!(
+            fast.sensor_inputs[side].len(),
+            reference.sensor_inputs[side].len()
+        );
+        for axis in 0..2 {
+            let f: Vec<f64> = fast.sensor_inputs[side].iter().map(|a| a[axis]).collect();
+            let r: Vec<f64> = reference.sensor_inputs[side]
+                .iter()
+                .map(|a| a[axis])
+                .collect();
+            let error = relative_error(&f, &r);
+            eprintln!("side {side} axis {axis}: {error:e}");
+            assert!(error <= 1e-8, "side {side} axis {axis}: {error:e}");
+        }
+    }
+    // Three fractions per sample; the healthy ones of a mesh cycle's positions shared.
+    let (samples, maps, cracked) = table.expect("a fast-mode table");
+    eprintln!("{samples} samples, {cracked} cracked, {maps} output maps");
+    assert!(maps >= 3 * cracked && maps < 3 * samples / 4, "{maps} maps");
+}
+
+/// Largest relative error, per axis, of the driver sensor's filtered input from `config`'s
+/// engine against a dynamics run whose output instants are the sensor's own (`odr`, the
+/// reference integrator with an RK4 step of 1/320 kHz as the engine's).
+fn own_clock_error(config: &GearboxConfig, odr: f64) -> [f64; 2] {
+    // Both runs start from the static state at the same instant: a settling time that is a
+    // whole number of samples of both (150 us x 334).
+    let settling_time_s = 0.0501;
+    let mut config = config.clone();
+    config.simulation.settling_time_s = settling_time_s;
     let engine = engine_run(&config, 2000);
-    let odr = 26_667.0;
     let mut dynamics = config.dynamics.clone();
     dynamics.sensor_filters = vec![SensorFilterParams {
         location: SensorLocation::DriverBearing,
         cutoff_hz: 6300.0,
         order: 4,
-        rates: true,
+        rates: false,
     }];
     let direct_settings = SimulationParams {
         sample_rate_hz: odr,
-        oversampling: 12,
+        oversampling: (320_000.0 / odr).round() as u32,
         integrator: IntegratorMode::Reference,
-        settling_time_s: 0.05,
+        settling_time_s,
         ..SimulationParams::default()
     };
     let mut sim = config.clone();
@@ -195,12 +251,39 @@ fn off_grid_sensor_clock_matches_direct_sampling() {
     let count = engine.sensor_inputs[0].len();
     let mut direct = vec![DynamicsSample::default(); count];
     simulator.fill(&mut direct).unwrap();
-    for axis in 0..2 {
-        let interpolated: Vec<f64> = engine.sensor_inputs[0].iter().map(|a| a[axis]).collect();
-        let sampled = sensor_axis(&direct, axis, 0);
-        let error = relative_error(&interpolated, &sampled);
+    std::array::from_fn(|axis| {
+        let engine_axis: Vec<f64> = engine.sensor_inputs[0].iter().map(|a| a[axis]).collect();
+        relative_error(&engine_axis, &sensor_axis(&direct, axis, 0))
+    })
+}
+
+/// The IIS3DWB's clock (80/3 kHz: 4 samples every 3 of the 20 kHz grid) is sampled between the
+/// model samples by the partial spans' RK4 (physics::off_grid), whose nodes are the model
+/// steps' own (12, 8 and 4 of a sample's 16 steps of 1/320 kHz). A dynamics run at 80/3 kHz
+/// with 12 steps per sample has the very same nodes, so both modes agree with it to rounding
+/// (measured: 3e-11 to 5e-11 in both modes, where the 40 kHz interpolation gave 1e-5).
+#[test]
+fn commensurate_sensor_clock_is_sampled_exactly_between_model_samples() {
+    for mode in [IntegratorMode::Fast, IntegratorMode::Reference] {
+        let config = engine_config(SensorPreset::Iis3dwb, mode);
+        for (axis, error) in own_clock_error(&config, 80_000.0 / 3.0).iter().enumerate() {
+            eprintln!("{mode:?} axis {axis}: {error:e}");
+            assert!(*error < 1e-9, "{mode:?} axis {axis}: {error:e}");
+        }
+    }
+}
+
+/// A clock that is no ratio of small numbers to the model's (80/3 kHz against a 21 kHz model:
+/// 63/80) is interpolated (quintic Hermite on a 42 kHz grid): it matches direct sampling at its
+/// own instants to the interpolation error documented in `sim` (2e-5 of a line at the 6.3 kHz
+/// corner) plus the two grids' RK4 error.
+#[test]
+fn incommensurate_sensor_clock_matches_direct_sampling() {
+    let mut config = engine_config(SensorPreset::Iis3dwb, IntegratorMode::Fast);
+    config.simulation.sample_rate_hz = 21_000.0;
+    for (axis, error) in own_clock_error(&config, 80_000.0 / 3.0).iter().enumerate() {
         eprintln!("axis {axis}: {error:e}");
-        assert!(error < 1e-4, "axis {axis}: {error:e}");
+        assert!(*error < 1e-4, "axis {axis}: {error:e}");
     }
     // The interpolation itself: halfway between two grid points of a 5 kHz sine.
     let w = std::f64::consts::TAU * 5000.0;

@@ -48,7 +48,7 @@ fn white_noise_only(preset: SensorPreset) -> AccelerometerConfig {
 fn white_noise_sigma_is_density_times_sqrt_bandwidth_for_each_preset() {
     for preset in [SensorPreset::Iis3dwb, SensorPreset::Adxl1002] {
         let config = white_noise_only(preset);
-        let internal_rate_hz = 4.0 * config.output_rate_hz.round();
+        let internal_rate_hz = 4.0 * config.output_rate_hz;
         let mut sensor = Accelerometer::new(&config, internal_rate_hz, 7).unwrap();
         let input = vec![[0.0; 3]; 4 * 100_000];
         let out = run(&mut sensor, &input);

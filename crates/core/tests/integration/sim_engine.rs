@@ -56,7 +56,7 @@ fn sensor_clock() {
     c.sensors.driven.enabled = true;
     c.sensors.driven.preset = SensorPreset::Iis3dwb;
     let block = run(&c, 4000);
-    let odr = 26_667.0;
+    let odr = 80_000.0 / 3.0;
     let expected = (4000.0 / 20_000.0 * odr) as usize;
     for side in [0, 1] {
         let n = block.sensors[side].len();
