@@ -54,16 +54,11 @@ impl OffGridClock {
     /// sample `n` at `j / q` of the sample period after `t_k`. None before `t = 0`.
     pub fn instants_in(&self, k: i64) -> impl Iterator<Item = (u64, u64)> + use<> {
         let (p, q) = (self.model_samples, self.sensor_samples);
-        let first = if k < 0 {
-            u64::MAX
-        } else {
-            (k as u64 * q).div_ceil(p)
-        };
-        let end = if k < 0 { 0 } else { (k as u64 + 1) * q };
-        let base = if k < 0 { 0 } else { k as u64 * q };
-        (first..)
-            .take_while(move |&n| n.checked_mul(p).is_some_and(|x| x < end))
-            .map(move |n| (n, n * p - base))
+        // n p in [k q, (k + 1) q): n from ceil(k q / p) to ceil((k + 1) q / p), exclusive.
+        let k = u64::try_from(k).ok();
+        let (first, end) = k.map_or((0, 0), |k| ((k * q).div_ceil(p), ((k + 1) * q).div_ceil(p)));
+        let base = k.map_or(0, |k| k * q);
+        (first..end).map(move |n| (n, n * p - base))
     }
 }
 

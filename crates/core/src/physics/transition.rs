@@ -137,26 +137,36 @@ impl OutputMap {
     /// Whether `other` equals this map within [`SHARED_MAP_TOLERANCE`] of each row's largest
     /// entry (matrix, forcing and eccentricity parts).
     fn agrees_with(&self, other: &OutputMap) -> bool {
+        fn close(mut pairs: impl Iterator<Item = (f64, f64)>, scale: f64) -> bool {
+            pairs.all(|(x, y)| (x - y).abs() <= SHARED_MAP_TOLERANCE * scale)
+        }
+        fn largest(values: impl Iterator<Item = f64>) -> f64 {
+            values.fold(0.0_f64, |m, x| m.max(x.abs()))
+        }
         let rows = self.forcing.len();
-        let parts = |m: &OutputMap| {
-            let mut parts: Vec<Vec<f64>> = (0..rows)
-                .map(|r| m.matrix.iter().skip(r).step_by(rows).copied().collect())
-                .collect();
-            parts.push(m.forcing.clone());
-            if let Some(h) = &m.transmission_error {
-                parts.push(h.clone());
-            }
-            parts
+        let row = |m: &'_ OutputMap, r: usize| {
+            m.matrix
+                .iter()
+                .skip(r)
+                .step_by(rows)
+                .copied()
+                .collect::<Vec<f64>>()
         };
-        let (a, b) = (parts(self), parts(other));
-        a.len() == b.len()
-            && a.iter().zip(&b).all(|(a, b)| {
-                let scale = a.iter().fold(0.0_f64, |m, x| m.max(x.abs()));
-                a.len() == b.len()
-                    && a.iter()
-                        .zip(b)
-                        .all(|(x, y)| (x - y).abs() <= SHARED_MAP_TOLERANCE * scale)
-            })
+        let same = |a: &[f64], b: &[f64]| {
+            a.len() == b.len()
+                && close(
+                    a.iter().copied().zip(b.iter().copied()),
+                    largest(a.iter().copied()),
+                )
+        };
+        self.matrix.len() == other.matrix.len()
+            && same(&self.forcing, &other.forcing)
+            && (0..rows).all(|r| same(&row(self, r), &row(other, r)))
+            && match (&self.transmission_error, &other.transmission_error) {
+                (None, None) => true,
+                (Some(a), Some(b)) => same(a, b),
+                _ => false,
+            }
     }
 }
 

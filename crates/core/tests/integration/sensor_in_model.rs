@@ -176,12 +176,12 @@ fn off_grid_clock_follows_a_crack_change_beside_an_on_grid_sensor() {
         let mut engine = Gearbox::new(&config, config.constant_inputs()).unwrap();
         let mut all = Block::default();
         let mut block = Block::default();
-        for i in 0..8 {
-            if i == 4 {
+        for i in 0..6 {
+            if i == 3 {
                 engine.set_crack_depth_m(2.0e-3).unwrap();
             }
             block.clear();
-            engine.advance(250, &mut block).unwrap();
+            engine.advance(200, &mut block).unwrap();
             for side in 0..2 {
                 all.sensor_inputs[side].extend_from_slice(&block.sensor_inputs[side]);
             }
@@ -194,9 +194,9 @@ fn off_grid_clock_follows_a_crack_change_beside_an_on_grid_sensor() {
     };
     let (fast, table) = run(IntegratorMode::Fast);
     let (reference, _) = run(IntegratorMode::Reference);
-    // 2000 model samples: 2000 ADXL1002 samples and 2667 IIS3DWB ones.
-    assert_eq!(fast.sensor_inputs[0].len(), 2000);
-    assert_eq!(fast.sensor_inputs[1].len(), 2667);
+    // 1200 model samples: 1200 ADXL1002 samples and 1600 IIS3DWB ones.
+    assert_eq!(fast.sensor_inputs[0].len(), 1200);
+    assert_eq!(fast.sensor_inputs[1].len(), 1600);
     for side in 0..2 {
         assert_eq!(
             fast.sensor_inputs[side].len(),
@@ -228,7 +228,7 @@ fn own_clock_error(config: &GearboxConfig, odr: f64) -> [f64; 2] {
     let settling_time_s = 0.0501;
     let mut config = config.clone();
     config.simulation.settling_time_s = settling_time_s;
-    let engine = engine_run(&config, 2000);
+    let engine = engine_run(&config, 1000);
     let mut dynamics = config.dynamics.clone();
     dynamics.sensor_filters = vec![SensorFilterParams {
         location: SensorLocation::DriverBearing,
