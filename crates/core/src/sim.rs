@@ -397,50 +397,51 @@ impl Gearbox {
                     });
                     n += 1;
                 }
-            }
-            while !channel.clocked {
-                // Sensor sample n falls at dynamics position n * ratio (sample 0 at t = 0).
-                let (k, theta) = match channel.whole_ratio {
-                    Some(m) => (n * m, 0.0),
-                    None => {
-                        let position = n as f64 * channel.ratio;
-                        let k = position.floor();
-                        (k as u64, position - k)
-                    }
-                };
-                let needs_next = theta > 0.0;
-                if k + u64::from(needs_next) >= end {
-                    break;
-                }
-                let at = |index: u64| -> &DynamicsSample {
-                    if index < base {
-                        self.previous_fine
-                            .as_ref()
-                            .expect("the previous block's last sample")
-                    } else {
-                        &fine[(index - base) as usize]
-                    }
-                };
-                let a = at(k);
-                let (value, angle) = if needs_next {
-                    let b = at(k + 1);
-                    let axis = |i: usize| {
-                        crate::physics::quintic_hermite(
-                            a.sensor_filtered_accel[slot][i],
-                            b.sensor_filtered_accel[slot][i],
-                            step_s,
-                            theta,
-                        )
+            } else {
+                loop {
+                    // Sensor sample n falls at dynamics position n * ratio (sample 0 at t = 0).
+                    let (k, theta) = match channel.whole_ratio {
+                        Some(m) => (n * m, 0.0),
+                        None => {
+                            let position = n as f64 * channel.ratio;
+                            let k = position.floor();
+                            (k as u64, position - k)
+                        }
                     };
-                    let (a0, a1) = (angle_of(a), angle_of(b));
-                    ([axis(0), axis(1), 0.0], a0 + (a1 - a0) * theta)
-                } else {
-                    let f = &a.sensor_filtered_accel[slot];
-                    ([f[0][0], f[1][0], 0.0], angle_of(a))
-                };
-                channel.filtered.push(value);
-                channel.angles.push(angle);
-                n += 1;
+                    let needs_next = theta > 0.0;
+                    if k + u64::from(needs_next) >= end {
+                        break;
+                    }
+                    let at = |index: u64| -> &DynamicsSample {
+                        if index < base {
+                            self.previous_fine
+                                .as_ref()
+                                .expect("the previous block's last sample")
+                        } else {
+                            &fine[(index - base) as usize]
+                        }
+                    };
+                    let a = at(k);
+                    let (value, angle) = if needs_next {
+                        let b = at(k + 1);
+                        let axis = |i: usize| {
+                            crate::physics::quintic_hermite(
+                                a.sensor_filtered_accel[slot][i],
+                                b.sensor_filtered_accel[slot][i],
+                                step_s,
+                                theta,
+                            )
+                        };
+                        let (a0, a1) = (angle_of(a), angle_of(b));
+                        ([axis(0), axis(1), 0.0], a0 + (a1 - a0) * theta)
+                    } else {
+                        let f = &a.sensor_filtered_accel[slot];
+                        ([f[0][0], f[1][0], 0.0], angle_of(a))
+                    };
+                    channel.filtered.push(value);
+                    channel.angles.push(angle);
+                    n += 1;
+                }
             }
             let out = &mut block.sensors[channel.side.index()];
             let start = out.len();

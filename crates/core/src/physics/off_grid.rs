@@ -14,6 +14,8 @@
 //! give the same values to rounding. No finer dynamics grid and no interpolation.
 
 use super::MAX_SENSOR_FILTERS;
+use super::integrator::{SampleSpan, SplitStepRk4};
+use super::lumped_model::Layout;
 
 /// Largest `q` a clock may have: each of the `q - 1` fractions of a sample needs output maps
 /// for every sample of the fast mode's table.
@@ -72,6 +74,42 @@ fn gcd(mut a: u64, mut b: u64) -> u64 {
 /// Steps of the split-step RK4 over `j / q` of a sample with `steps_per_sample` steps.
 pub fn partial_steps(steps_per_sample: u32, j: u64, q: u64) -> u32 {
     (u64::from(steps_per_sample) * j).div_ceil(q).max(1) as u32
+}
+
+/// The split-step RK4 of each fraction `j / q` of a sample (index `j - 1`).
+pub fn partial_integrators(steps_per_sample: u32, q: u64) -> Vec<SplitStepRk4> {
+    (1..q)
+        .map(|j| SplitStepRk4::new(partial_steps(steps_per_sample, j, q)))
+        .collect()
+}
+
+/// For fraction `j / q` of the sample `span`: the partial span `[0, tau]` the state is advanced
+/// over, and a span starting at `tau` (whose start coefficients the output takes).
+pub fn partial_spans(span: &SampleSpan, j: u64, q: u64) -> (SampleSpan, SampleSpan) {
+    let h = span.duration_s;
+    let tau_s = j as f64 * h / q as f64;
+    let partial = SampleSpan {
+        duration_s: tau_s,
+        speed_end_rad_s: span.speed_at(tau_s),
+        ..*span
+    };
+    let at_instant = SampleSpan {
+        phase_rad: span.phase_at(tau_s),
+        speed_start_rad_s: span.speed_at(tau_s),
+        duration_s: h - tau_s,
+        ..*span
+    };
+    (partial, at_instant)
+}
+
+/// The clock's filtered values of state `z` with derivative `d`: `out[2 s + axis]` for the
+/// clock's slot `s` (x, y).
+pub fn clock_outputs(layout: &Layout, slots: &[usize], z: &[f64], d: &[f64], out: &mut [f64]) {
+    for (s, &slot) in slots.iter().enumerate() {
+        for axis in 0..2 {
+            out[2 * s + axis] = layout.sensor_kinematics(slot, axis, z, d)[0];
+        }
+    }
 }
 
 /// One sensor sample of an [`OffGridClock`].

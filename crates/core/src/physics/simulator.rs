@@ -19,7 +19,10 @@ use super::lumped_model::{
     DRIVEN_X, DRIVEN_Y, DRIVER_X, DRIVER_Y, HOUSING_VELOCITY, HOUSING_X, HOUSING_Y, LumpedModel,
     MeshCoefficients, RELATIVE_ROTATION, STATE_LEN, State, VELOCITY, mesh_deflection_m,
 };
-use super::off_grid::{MAX_CLOCK_DENOMINATOR, OffGridClock, OffGridSample, partial_steps};
+use super::off_grid::{
+    MAX_CLOCK_DENOMINATOR, OffGridClock, OffGridSample, clock_outputs, partial_integrators,
+    partial_spans,
+};
 use super::params::ToothCrack;
 use super::tooth_fault::ToothFault;
 use super::transition::TransitionTable;
@@ -727,17 +730,7 @@ impl DynamicsSimulator {
                     }
                     _ => {
                         // The same partial span integrated from the state.
-                        let partial = SampleSpan {
-                            duration_s: tau_s,
-                            speed_end_rad_s: span.speed_at(tau_s),
-                            ..*span
-                        };
-                        let at_instant = SampleSpan {
-                            phase_rad: span.phase_at(tau_s),
-                            speed_start_rad_s: span.speed_at(tau_s),
-                            duration_s: h - tau_s,
-                            ..*span
-                        };
+                        let (partial, at_instant) = partial_spans(span, j, q);
                         let integrator = &mut off_grid.integrators[j as usize - 1];
                         off_grid.side.copy_from_slice(z);
                         integrator.advance(
@@ -753,16 +746,13 @@ impl DynamicsSimulator {
                             self.forcing_mps2,
                             &mut off_grid.side_derivative,
                         );
-                        for (s, &slot) in off_grid.clock.slots.iter().enumerate() {
-                            for axis in 0..2 {
-                                values[2 * s + axis] = layout.sensor_kinematics(
-                                    slot,
-                                    axis,
-                                    &off_grid.side,
-                                    &off_grid.side_derivative,
-                                )[0];
-                            }
-                        }
+                        clock_outputs(
+                            layout,
+                            &off_grid.clock.slots,
+                            &off_grid.side,
+                            &off_grid.side_derivative,
+                            values,
+                        );
                     }
                 }
                 for (s, &slot) in off_grid.clock.slots.iter().enumerate() {
@@ -805,9 +795,7 @@ impl DynamicsSimulator {
             table.build_off_grid(&self.model, &clock, self.settings.oversampling);
         }
         self.off_grid = Some(OffGridRuntime {
-            integrators: (1..q)
-                .map(|j| SplitStepRk4::new(partial_steps(self.settings.oversampling, j, q)))
-                .collect(),
+            integrators: partial_integrators(self.settings.oversampling, q),
             side: vec![0.0; n],
             side_derivative: vec![0.0; n],
             values: vec![0.0; 2 * clock.slots.len()],

@@ -19,7 +19,7 @@
 
 use super::integrator::{SampleSpan, SplitStepRk4};
 use super::lumped_model::{LumpedModel, MeshCoefficients};
-use super::off_grid::{OffGridClock, partial_steps};
+use super::off_grid::{OffGridClock, clock_outputs, partial_integrators, partial_spans};
 
 /// The map of one output sample. With `n` the state length and `m` the length of the gear
 /// pair + rigid housing part, `z_{n+1} = [Phi G] z_n + g f`: the first `m` columns of the map
@@ -59,20 +59,23 @@ impl MechanicalMap {
     /// Whether `other` equals this map within [`SHARED_MAP_TOLERANCE`] of each column's (and
     /// the forcing response's) largest entry.
     fn agrees_with(&self, other: &MechanicalMap, n: usize) -> bool {
-        let close = |a: &[f64], b: &[f64]| {
-            let scale = a.iter().fold(0.0_f64, |m, x| m.max(x.abs()));
-            a.iter()
-                .zip(b)
-                .all(|(x, y)| (x - y).abs() <= SHARED_MAP_TOLERANCE * scale)
-        };
         self.columns.len() == other.columns.len()
             && self
                 .columns
                 .chunks_exact(n)
                 .zip(other.columns.chunks_exact(n))
-                .all(|(a, b)| close(a, b))
-            && close(&self.forcing_response, &other.forcing_response)
+                .all(|(a, b)| agree(a, b))
+            && agree(&self.forcing_response, &other.forcing_response)
     }
+}
+
+/// Whether `b` equals `a` within [`SHARED_MAP_TOLERANCE`] of `a`'s largest entry.
+fn agree(a: &[f64], b: &[f64]) -> bool {
+    let scale = a.iter().fold(0.0_f64, |m, x| m.max(x.abs()));
+    a.len() == b.len()
+        && a.iter()
+            .zip(b)
+            .all(|(x, y)| (x - y).abs() <= SHARED_MAP_TOLERANCE * scale)
 }
 
 /// Largest difference, relative to a column's largest entry, between the maps of two samples
@@ -137,12 +140,6 @@ impl OutputMap {
     /// Whether `other` equals this map within [`SHARED_MAP_TOLERANCE`] of each row's largest
     /// entry (matrix, forcing and eccentricity parts).
     fn agrees_with(&self, other: &OutputMap) -> bool {
-        fn close(mut pairs: impl Iterator<Item = (f64, f64)>, scale: f64) -> bool {
-            pairs.all(|(x, y)| (x - y).abs() <= SHARED_MAP_TOLERANCE * scale)
-        }
-        fn largest(values: impl Iterator<Item = f64>) -> f64 {
-            values.fold(0.0_f64, |m, x| m.max(x.abs()))
-        }
         let rows = self.forcing.len();
         let row = |m: &'_ OutputMap, r: usize| {
             m.matrix
@@ -152,19 +149,12 @@ impl OutputMap {
                 .copied()
                 .collect::<Vec<f64>>()
         };
-        let same = |a: &[f64], b: &[f64]| {
-            a.len() == b.len()
-                && close(
-                    a.iter().copied().zip(b.iter().copied()),
-                    largest(a.iter().copied()),
-                )
-        };
         self.matrix.len() == other.matrix.len()
-            && same(&self.forcing, &other.forcing)
-            && (0..rows).all(|r| same(&row(self, r), &row(other, r)))
+            && agree(&self.forcing, &other.forcing)
+            && (0..rows).all(|r| agree(&row(self, r), &row(other, r)))
             && match (&self.transmission_error, &other.transmission_error) {
                 (None, None) => true,
-                (Some(a), Some(b)) => same(a, b),
+                (Some(a), Some(b)) => agree(a, b),
                 _ => false,
             }
     }
@@ -298,21 +288,10 @@ impl TransitionTable {
         tail_map: usize,
     ) -> (SampleMap, MechanicalMap) {
         let span = self.span_of(index);
-        let (n, m) = (self.state_len, self.mech_len);
+        let m = self.mech_len;
         let eccentric = !model.eccentricity().is_zero();
-        let extra = 1 + usize::from(eccentric);
-        let mut columns = vec![vec![0.0; n]; m + extra];
-        for (i, column) in columns.iter_mut().take(m).enumerate() {
-            column[i] = 1.0;
-        }
-        let mut forcings = vec![0.0; m + extra];
-        forcings[m] = 1.0;
-        let mut errors = vec![false; m + extra];
-        if eccentric {
-            errors[m + 1] = true;
-        }
-        let (coefficients, touches_crack, touches_fault) =
-            integrator.advance_columns(model, &span, &mut columns, &forcings, &errors);
+        let (mut columns, (coefficients, touches_crack, touches_fault)) =
+            self.unit_responses(model, integrator, &span, m);
         let transmission_error_response = eccentric.then(|| columns.pop().expect("the h column"));
         let forcing_response = columns.pop().expect("the forcing column");
         let mechanical = MechanicalMap {
@@ -332,6 +311,33 @@ impl TransitionTable {
             cracked_in_contact,
         };
         (map, mechanical)
+    }
+
+    /// The responses over `span` of the first `units` unit states, then of the unit torque
+    /// forcing from a zero state and, with an eccentricity, of its force alone (the columns a
+    /// map is made of), with what [`SplitStepRk4::advance_columns`] returns.
+    fn unit_responses(
+        &self,
+        model: &LumpedModel,
+        integrator: &mut SplitStepRk4,
+        span: &SampleSpan,
+        units: usize,
+    ) -> (Vec<Vec<f64>>, (MeshCoefficients, bool, bool)) {
+        let n = self.state_len;
+        let eccentric = !model.eccentricity().is_zero();
+        let extra = 1 + usize::from(eccentric);
+        let mut columns = vec![vec![0.0; n]; units + extra];
+        for (i, column) in columns.iter_mut().take(units).enumerate() {
+            column[i] = 1.0;
+        }
+        let mut forcings = vec![0.0; units + extra];
+        forcings[units] = 1.0;
+        let mut errors = vec![false; units + extra];
+        if eccentric {
+            errors[units + 1] = true;
+        }
+        let flags = integrator.advance_columns(model, span, &mut columns, &forcings, &errors);
+        (columns, flags)
     }
 
     /// Rebuilds the map of sample `index` in place. Only samples that touch a cracked or
@@ -368,9 +374,7 @@ impl TransitionTable {
         let q = clock.sensor_samples as usize;
         let mut off_grid = OffGridMaps {
             clock: clock.clone(),
-            integrators: (1..q as u64)
-                .map(|j| SplitStepRk4::new(partial_steps(steps_per_sample, j, q as u64)))
-                .collect(),
+            integrators: partial_integrators(steps_per_sample, q as u64),
             maps: Vec::new(),
             map_of: Vec::with_capacity(self.maps.len() * (q - 1)),
         };
@@ -415,34 +419,12 @@ impl TransitionTable {
         j: usize,
     ) -> OutputMap {
         let n = self.state_len;
-        let q = off_grid.clock.sensor_samples as usize;
+        let q = off_grid.clock.sensor_samples;
         let span = self.span_of(index);
-        let tau_s = j as f64 * self.sample_period_s / q as f64;
-        let partial = SampleSpan {
-            duration_s: tau_s,
-            speed_end_rad_s: span.speed_at(tau_s),
-            ..span
-        };
-        let at_instant = SampleSpan {
-            phase_rad: span.phase_at(tau_s),
-            speed_start_rad_s: span.speed_at(tau_s),
-            duration_s: self.sample_period_s - tau_s,
-            ..span
-        };
+        let (partial, at_instant) = partial_spans(&span, j as u64, q);
         let eccentric = !model.eccentricity().is_zero();
-        let extra = 1 + usize::from(eccentric);
-        let mut columns = vec![vec![0.0; n]; n + extra];
-        for (i, column) in columns.iter_mut().take(n).enumerate() {
-            column[i] = 1.0;
-        }
-        let mut forcings = vec![0.0; n + extra];
-        forcings[n] = 1.0;
-        let mut errors = vec![false; n + extra];
-        if eccentric {
-            errors[n + 1] = true;
-        }
         let integrator = &mut off_grid.integrators[j - 1];
-        integrator.advance_columns(model, &partial, &mut columns, &forcings, &errors);
+        let (columns, _) = self.unit_responses(model, integrator, &partial, n);
         let c = integrator.start_coefficients(model, &at_instant);
         let layout = model.layout();
         let slots = &off_grid.clock.slots;
@@ -459,11 +441,9 @@ impl TransitionTable {
                     *d -= d0;
                 }
             }
-            slots
-                .iter()
-                .flat_map(|&slot| (0..2).map(move |axis| (slot, axis)))
-                .map(|(slot, axis)| layout.sensor_kinematics(slot, axis, z, &derivative)[0])
-                .collect()
+            let mut out = vec![0.0; rows];
+            clock_outputs(layout, slots, z, &derivative, &mut out);
+            out
         };
         let mut matrix = vec![0.0; rows * n];
         for (i, column) in columns.iter().take(n).enumerate() {
@@ -527,11 +507,6 @@ impl TransitionTable {
     /// Distinct output maps of the off-grid clock held (0 without one).
     pub fn off_grid_map_count(&self) -> usize {
         self.off_grid.as_ref().map_or(0, |o| o.maps.len())
-    }
-
-    /// Whether the output maps of `clock` are built.
-    pub fn has_off_grid(&self, clock: &OffGridClock) -> bool {
-        self.off_grid.as_ref().is_some_and(|o| &o.clock == clock)
     }
 
     /// Rebuilds the maps that depend on the crack (after [`LumpedModel::set_cracks`]).

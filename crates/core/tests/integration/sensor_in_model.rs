@@ -133,6 +133,30 @@ fn engine_run(config: &GearboxConfig, model_samples: usize) -> Block {
     all
 }
 
+/// Both sensors' inputs of `fast` have those of `reference`'s length, and every axis agrees
+/// within `tolerance` (max relative error, bench's measure).
+fn assert_sensor_inputs_agree(fast: &Block, reference: &Block, tolerance: f64, case: &str) {
+    for side in 0..2 {
+        assert_eq!(
+            fast.sensor_inputs[side].len(),
+            reference.sensor_inputs[side].len()
+        );
+        for axis in 0..2 {
+            let f: Vec<f64> = fast.sensor_inputs[side].iter().map(|a| a[axis]).collect();
+            let r: Vec<f64> = reference.sensor_inputs[side]
+                .iter()
+                .map(|a| a[axis])
+                .collect();
+            let error = relative_error(&f, &r);
+            eprintln!("{case} side {side} axis {axis}: {error:e}");
+            assert!(
+                error <= tolerance,
+                "{case} side {side} axis {axis}: {error:e}"
+            );
+        }
+    }
+}
+
 /// The fast mode reproduces the reference integrator on what the sensors take, on the model's
 /// grid (ADXL1002, 20 kHz) and off it (IIS3DWB, 80/3 kHz, between the model samples): within
 /// 1e-6 (issue 10 item 4; bench's measure).
@@ -142,25 +166,9 @@ fn sensor_inputs_fast_match_reference() {
         let fast = engine_run(&engine_config(preset, IntegratorMode::Fast), 2000);
         let reference = engine_run(&engine_config(preset, IntegratorMode::Reference), 2000);
         for side in 0..2 {
-            assert_eq!(
-                fast.sensor_inputs[side].len(),
-                reference.sensor_inputs[side].len()
-            );
             assert!(fast.sensor_inputs[side].len() >= 2000);
-            for axis in 0..2 {
-                let f: Vec<f64> = fast.sensor_inputs[side].iter().map(|a| a[axis]).collect();
-                let r: Vec<f64> = reference.sensor_inputs[side]
-                    .iter()
-                    .map(|a| a[axis])
-                    .collect();
-                let error = relative_error(&f, &r);
-                eprintln!("{preset:?} side {side} axis {axis}: {error:e}");
-                assert!(
-                    error <= 1e-6,
-                    "{preset:?} side {side} axis {axis}: {error:e}"
-                );
-            }
         }
+        assert_sensor_inputs_agree(&fast, &reference, 1e-6, &format!("{preset:?}"));
     }
 }
 
@@ -197,22 +205,7 @@ fn off_grid_clock_follows_a_crack_change_beside_an_on_grid_sensor() {
     // 1200 model samples: 1200 ADXL1002 samples and 1600 IIS3DWB ones.
     assert_eq!(fast.sensor_inputs[0].len(), 1200);
     assert_eq!(fast.sensor_inputs[1].len(), 1600);
-    for side in 0..2 {
-        assert_eq!(
-            fast.sensor_inputs[side].len(),
-            reference.sensor_inputs[side].len()
-        );
-        for axis in 0..2 {
-            let f: Vec<f64> = fast.sensor_inputs[side].iter().map(|a| a[axis]).collect();
-            let r: Vec<f64> = reference.sensor_inputs[side]
-                .iter()
-                .map(|a| a[axis])
-                .collect();
-            let error = relative_error(&f, &r);
-            eprintln!("side {side} axis {axis}: {error:e}");
-            assert!(error <= 1e-8, "side {side} axis {axis}: {error:e}");
-        }
-    }
+    assert_sensor_inputs_agree(&fast, &reference, 1e-8, "IIS3DWB beside ADXL1002");
     // Three fractions per sample; the healthy ones of a mesh cycle's positions shared.
     let (samples, maps, cracked) = table.expect("a fast-mode table");
     eprintln!("{samples} samples, {cracked} cracked, {maps} output maps");
