@@ -11,8 +11,11 @@ two cores with other work.
 
 import re
 import signal
+import subprocess
+import sys
 import time
 import xml.etree.ElementTree as ET
+from pathlib import Path
 
 import pytest
 from cyclonedds.domain import DomainParticipant
@@ -407,6 +410,57 @@ def test_topics_nobody_subscribes_are_not_written_and_a_late_subscriber_gets_the
     # took (ground_truth, fault_features, /diagnostics, spectrum) were not written.
     assert unsubscribed > 5000, summary[-1]
     assert published > 10000, summary[-1]
+
+
+KILLED_SUBSCRIBER = """
+import sys, time
+sys.path.insert(0, sys.argv[2])
+from cyclonedds.domain import DomainParticipant
+from cyclonedds.sub import DataReader
+from cyclonedds.topic import Topic
+from node_types import BEST_EFFORT, Imu
+dp = DomainParticipant(int(sys.argv[1]))
+imu = DataReader(dp, Topic(dp, "rt/imu/data_raw", Imu), qos=BEST_EFFORT)
+while not imu.take(N=100):
+    time.sleep(0.01)
+print("receiving", flush=True)
+time.sleep(600)
+"""
+
+
+def test_a_subscriber_whose_participant_died_is_no_longer_written_to(
+        spawn, node_binary, domain_id):
+    """Issue 14: a participant that dies (SIGKILL: it announces nothing) is lost when its lease
+    runs out (Cyclone DDS's default: 10 s), and its readers with it. The node must then stop
+    writing the IMU topic that participant alone read. ros2-client kept the readers of a lost
+    participant as matched (fixed by vendor patch 4 of ros2-client): the node went on writing
+    5000 IMU messages a second to nobody, and kept each reader's GUID for ever."""
+    watcher = DomainParticipant(domain_id)
+    vibration = reader(watcher, "rt/vibration", VibrationBatch)
+    proc = start_node(spawn, node_binary, domain_id, flags=["--duration-s", "32"])
+    subscriber = subprocess.Popen(
+        [sys.executable, "-c", KILLED_SUBSCRIBER, str(domain_id), str(Path(__file__).parent)],
+        stdout=subprocess.PIPE, text=True)
+    try:
+        first(vibration)
+        assert subscriber.stdout.readline().strip() == "receiving"
+        time.sleep(1.0)
+    finally:
+        subscriber.kill()
+        subscriber.wait()
+    killed_at = time.monotonic()
+    assert proc.wait(timeout=60) == 0
+    remaining_s = time.monotonic() - killed_at
+    assert remaining_s > 20.0, f"only {remaining_s:.1f} s of the run were left"
+    summary = [line for line in proc.stderr_text().splitlines() if "stopping" in line]
+    assert summary, "no stop summary"
+    m = re.search(r"(\d+) messages published \((\d+) more had no subscriber\)", summary[-1])
+    assert m, summary[-1]
+    unsubscribed = int(m.group(2))
+    print(f"{remaining_s:.1f} s after the kill: {summary[-1]}")
+    # From the lease's end (10 s, RustDDS checks every 2 s; 14 s allowed) on, the IMU messages
+    # (5000 a second) had no subscriber; unpatched, only the topics nobody ever read counted.
+    assert unsubscribed > 5000 * (remaining_s - 14.0), summary[-1]
 
 
 @pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM], ids=["SIGINT", "SIGTERM"])
