@@ -650,14 +650,19 @@ impl TransitionTable {
                         acc[i] += block[i] * x;
                     }
                 }
+                // A copy of constant length: register moves, not a call to memcpy.
+                let out: &mut [f64; ROW_BLOCK] = (&mut next[row..row + ROW_BLOCK])
+                    .try_into()
+                    .expect("a whole block");
+                *out = acc;
             } else {
                 for (column, &x) in columns {
                     for (a, v) in acc.iter_mut().zip(&column[row..row + rows]) {
                         *a += v * x;
                     }
                 }
+                next[row..row + rows].copy_from_slice(&acc[..rows]);
             }
-            next[row..row + rows].copy_from_slice(&acc[..rows]);
             row += rows;
         }
         if !self.blocks.is_empty() {
