@@ -276,7 +276,8 @@ def run(duration_s=3600.0, rss_period_s=10.0, churn_period_s=4.0, flood_s=3.0, p
             counts, _ = steady.snapshot()
             heap = statuses[-1][1].get("heap_in_use_bytes") if statuses else None
             heap_text = f"  heap in use {int(heap) / 1048576:6.2f} MiB" if heap else ""
-            log(f"t={t:7.1f} s  RSS {rss[-1][1] / 1024:7.1f} MiB{heap_text}  taken {sum(counts)}")
+            log(f"t={t:7.1f} s  RSS {rss[-1][1] / 1024:7.1f} MiB{heap_text}  taken {sum(counts)}"
+                f" (features {counts[-1]})")
         if events["flood"] and t >= events["flood"][0]:
             events["flood"].pop(0)
             flood_threads.append((t, role_process("flood", domain, flood_s)))

@@ -14,7 +14,10 @@
 //!   in-process; `dataset_run`: `gearbox_sim dataset` of one run on one worker. These time runs
 //!   of T and 2T simulated seconds and take `T / (wall(2T) - wall(T))`, so set-up, settling
 //!   and file finishing cancel.
-//! - `non_whole_speed`: the dynamics at 2001 rpm (a period is not a whole number of samples);
+//! - `several_revolutions_speed`: the dynamics at 1500 rpm (666.67 samples per revolution of the
+//!   cracked gear: a table over 3 revolutions, physics::transition);
+//!   `non_whole_speed`: the dynamics at 2001 rpm (the sample grid repeats only after 2001
+//!   revolutions, beyond any table: the general RK4);
 //!   `speed_ramp`: the dynamics during a 1500 -> 2500 rpm run-up.
 //!
 //! The node itself (DDS, real time) is measured by `benches/node.sh` (it must run in a private
@@ -267,6 +270,17 @@ pub fn measure(
             ]
             .map(String::from)
             .to_vec())
+        }),
+    )?;
+    add(
+        "several_revolutions_speed",
+        "dynamics at 1500 rpm (a whole number of samples in 3 revolutions)",
+        repeat(&mut || {
+            dynamics_factor(
+                config,
+                InputSchedule::constant(torque, depth, 1500.0),
+                model_seconds,
+            )
         }),
     )?;
     add(

@@ -708,8 +708,8 @@ fn report_fallback(sim: &DynamicsSimulator) {
     let stats = sim.stats();
     if sim.settings().integrator == IntegratorMode::Fast && stats.fallback_samples > 0 {
         eprintln!(
-            "gearbox_sim: note: {} samples used the general RK4 (speed changing, or a revolution \
-             of the cracked gear is not a whole number of samples at this speed and rate)",
+            "gearbox_sim: note: {} samples used the general RK4 (speed changing, or no whole \
+             number of samples in up to 64 revolutions of the cracked gear at this speed and rate)",
             stats.fallback_samples
         );
     }

@@ -266,6 +266,7 @@ fn bench_prints_one_json_entry_per_mode() {
             "csv",
             "bag",
             "dataset_run",
+            "several_revolutions_speed",
             "non_whole_speed",
             "speed_ramp"
         ]

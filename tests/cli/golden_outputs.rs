@@ -34,7 +34,10 @@
 //! outputs on purpose: its ODR is 80/3 kHz (was 26 667 Hz) and its samples are the RK4 states
 //! between the model samples instead of a quintic Hermite interpolation on a 40 kHz grid
 //! (`simulate_sensor.csv` and the dataset manifest, whose runs draw the iis3dwb, in both sets);
-//! every output without an IIS3DWB is unchanged.
+//! every output without an IIS3DWB is unchanged. Issue 10's tables over several revolutions
+//! (crates/core/src/physics/transition.rs) put the 2100 rpm that `simulate_inputs.csv` ramps to
+//! on the fast path (it ran the general RK4): its last 2000 samples changed by rounding, at most
+//! 8.0e-11 of a column's range against the build before (both sets re-recorded); nothing else.
 
 use std::path::Path;
 use std::process::Command;
@@ -294,7 +297,7 @@ const EXPECTED: &[(&str, &str)] = &[
     ),
     (
         "simulate_inputs.csv",
-        "339eaf9a724e8875e1f4364b8c847de2303160c65a02fe0471676340e80a89d6",
+        "3dca54fd2c852db7784f6beaa82c2e96ce9cfff1bcc2a2594df0d0b5fe6affa0",
     ),
     (
         "bag/metadata.yaml",
@@ -362,7 +365,7 @@ const EXPECTED_SEED_MODEL: &[(&str, &str)] = &[
     ),
     (
         "simulate_inputs.csv",
-        "39c3eb84ccdd5f0cfac9fd3a9814e787a8180f5014b7ce7f928b5cfda2e4d3d0",
+        "82c08c787e8b5d46eddf9a2c8e2d25f6a8362795daeaad8243e50864f4408278",
     ),
     (
         "bag/metadata.yaml",

@@ -16,6 +16,7 @@
 use super::MAX_SENSOR_FILTERS;
 use super::integrator::{SampleSpan, SplitStepRk4};
 use super::lumped_model::Layout;
+use super::mesh_stiffness::gcd;
 
 /// Largest `q` a clock may have: each of the `q - 1` fractions of a sample needs output maps
 /// for every sample of the fast mode's table.
@@ -62,13 +63,6 @@ impl OffGridClock {
         let base = k.map_or(0, |k| k * q);
         (first..end).map(move |n| (n, n * p - base))
     }
-}
-
-fn gcd(mut a: u64, mut b: u64) -> u64 {
-    while b != 0 {
-        (a, b) = (b, a % b);
-    }
-    a
 }
 
 /// Steps of the split-step RK4 over `j / q` of a sample with `steps_per_sample` steps.

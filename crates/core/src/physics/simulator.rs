@@ -314,7 +314,10 @@ pub enum FastModeStatus {
     Table,
     /// The speed is changing (general RK4).
     SpeedChanging,
-    /// A period does not hold a whole number of samples at this speed (general RK4).
+    /// No table fits at this speed (general RK4): no whole number of samples in at most
+    /// [`transition::MAX_TABLE_PERIODS`](super::transition::MAX_TABLE_PERIODS) periods (and
+    /// [`MAX_TABLE_SAMPLES`](super::transition::MAX_TABLE_SAMPLES)), or maps over
+    /// [`MAX_TABLE_BYTES`](super::transition::MAX_TABLE_BYTES).
     NonIntegerPeriod,
     /// Reference mode.
     NotFast,
@@ -610,8 +613,10 @@ impl DynamicsSimulator {
             h,
             self.phase_rad,
         );
-        if let (Some(table), Some(off_grid)) = (&mut self.table, &self.off_grid) {
-            table.build_off_grid(&self.model, &off_grid.clock, self.settings.oversampling);
+        if let (Some(table), Some(off_grid)) = (&mut self.table, &self.off_grid)
+            && !table.build_off_grid(&self.model, &off_grid.clock, self.settings.oversampling)
+        {
+            self.table = None;
         }
         self.table_index = 0;
         self.status = if self.table.is_some() {
@@ -660,7 +665,7 @@ impl DynamicsSimulator {
                 self.table_index += 1;
                 if self.table_index == table.len() {
                     self.table_index = 0;
-                    self.periods += 1;
+                    self.periods += table.periods() as i64;
                 }
                 self.phase_rad = table.phase_of(self.table_index);
                 (c, cracked)
@@ -791,8 +796,11 @@ impl DynamicsSimulator {
         }
         let n = self.model.state_len();
         let q = clock.sensor_samples;
-        if let Some(table) = &mut self.table {
-            table.build_off_grid(&self.model, &clock, self.settings.oversampling);
+        if let Some(table) = &mut self.table
+            && !table.build_off_grid(&self.model, &clock, self.settings.oversampling)
+        {
+            self.table = None;
+            self.status = FastModeStatus::NonIntegerPeriod;
         }
         self.off_grid = Some(OffGridRuntime {
             integrators: partial_integrators(self.settings.oversampling, q),

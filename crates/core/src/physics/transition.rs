@@ -2,8 +2,11 @@
 //! forcing, `h_n` the response to the eccentricity's force, when there is one).
 //!
 //! At constant speed the model is linear in its state with coefficients that repeat every
-//! period (one revolution of the cracked gear). When a period holds a whole number `N` of
-//! output samples, the maps of the `N` samples are built once by applying the very same
+//! period (one revolution of the cracked gear). When `Q` periods hold a whole number `N` of
+//! output samples (`Q = 1` at the defaults; up to [`MAX_TABLE_PERIODS`] for speeds such as 1500
+//! rpm, 2000 samples in 3 revolutions, within [`MAX_TABLE_SAMPLES`] and [`MAX_TABLE_BYTES`]),
+//! the sample grid repeats after them and the maps of the `N` samples are built once by
+//! applying the very same
 //! split-step RK4 ([`SplitStepRk4`]) to the identity matrix (giving `Phi_n`) and to a zero state
 //! with unit forcing (giving `g_n`) and, with an eccentricity, to a zero state with its force
 //! alone (giving `h_n`; the force is periodic in both shaft angles, and the period then spans
@@ -13,12 +16,16 @@
 //!
 //! Samples at the same position of the mesh cycle that touch no cracked or faulted tooth see
 //! the same coefficients, so their maps agree to rounding: they share one matrix (checked
-//! entry by entry against [`SHARED_MAP_TOLERANCE`] when built). The table then holds about one
-//! mesh cycle of matrices plus those of the faulted teeth, which keeps the product's working
-//! set in the cache of a node that sleeps between chunks (docs/figures.md, "The node").
+//! entry by entry against [`SHARED_MAP_TOLERANCE`] when built: every sample of a one-period
+//! table, the second sample at each position of a table over several periods, whose later
+//! samples there take the shared map unbuilt). The table then holds about one mesh cycle of
+//! matrices (over several periods, one per position of the cycle that the sample grid visits)
+//! plus those of the faulted teeth, which keeps the product's working set in the cache of a
+//! node that sleeps between chunks (docs/figures.md, "The node").
 
 use super::integrator::{SampleSpan, SplitStepRk4};
 use super::lumped_model::{LumpedModel, MeshCoefficients};
+use super::mesh_stiffness::gcd;
 use super::off_grid::{OffGridClock, clock_outputs, partial_integrators, partial_spans};
 
 /// The map of one output sample. With `n` the state length and `m` the length of the gear
@@ -88,13 +95,28 @@ pub const SHARED_MAP_TOLERANCE: f64 = 1e-12;
 /// Most rows of an off-grid output map: two axes of each sensor filter.
 const OUTPUT_ROWS: usize = 2 * super::MAX_SENSOR_FILTERS;
 
+/// Most periods one table spans: a speed whose sample grid repeats only after more periods runs
+/// the general RK4.
+pub const MAX_TABLE_PERIODS: u64 = 64;
+
+/// Most samples of a table spanning more than one period (1 s of 20 kHz samples): each sample's
+/// map is built (and checked against the one it shares) when the speed is set, about 0.1 ms
+/// each for the configured model, so this bounds the set-up at a new speed.
+pub const MAX_TABLE_SAMPLES: usize = 20_000;
+
+/// Most bytes a table's maps may hold (docs/figures.md, "Speed"): a larger table is abandoned
+/// while it is built and the general RK4 runs.
+pub const MAX_TABLE_BYTES: usize = 64 << 20;
+
 /// Rows of the map product kept in registers at once.
 const ROW_BLOCK: usize = 8;
 
-/// The maps of one period at one speed and sample rate.
+/// The maps of the samples of one or more periods at one speed and sample rate.
 #[derive(Debug, Clone)]
 pub struct TransitionTable {
     speed_rad_s: f64,
+    /// Periods the table spans (its samples' grid repeats after them).
+    periods: u64,
     sample_period_s: f64,
     start_phase_rad: f64,
     phase_step_rad: f64,
@@ -137,6 +159,14 @@ struct OffGridMaps {
 }
 
 impl OutputMap {
+    /// Bytes of its entries.
+    fn bytes(&self) -> usize {
+        (self.matrix.len()
+            + self.forcing.len()
+            + self.transmission_error.as_ref().map_or(0, Vec::len))
+            * 8
+    }
+
     /// Whether `other` equals this map within [`SHARED_MAP_TOLERANCE`] of each row's largest
     /// entry (matrix, forcing and eccentricity parts).
     fn agrees_with(&self, other: &OutputMap) -> bool {
@@ -168,14 +198,38 @@ impl TransitionTable {
         speed_rad_s: f64,
         sample_period_s: f64,
     ) -> Option<usize> {
-        let samples = model.period_angle_rad() / (speed_rad_s * sample_period_s);
-        let whole = samples.round();
-        ((samples - whole).abs() <= 1e-9 * samples && (1.0..=1e7).contains(&whole))
-            .then_some(whole as usize)
+        match Self::table_span(model, speed_rad_s, sample_period_s) {
+            Some((samples, 1)) => Some(samples),
+            _ => None,
+        }
     }
 
-    /// Builds the maps of one period whose first sample starts at `start_phase_rad`.
-    /// Returns `None` when the period does not hold a whole number of samples.
+    /// The samples and the periods of the shortest table at `speed_rad_s` and
+    /// `sample_period_s`: the fewest periods (at most [`MAX_TABLE_PERIODS`]) that hold a whole
+    /// number of samples (within 1e-9 relative; at most [`MAX_TABLE_SAMPLES`] when more than
+    /// one period), else `None`.
+    pub fn table_span(
+        model: &LumpedModel,
+        speed_rad_s: f64,
+        sample_period_s: f64,
+    ) -> Option<(usize, u64)> {
+        let per_period = model.period_angle_rad() / (speed_rad_s * sample_period_s);
+        (1..=MAX_TABLE_PERIODS).find_map(|periods| {
+            let samples = per_period * periods as f64;
+            let whole = samples.round();
+            let limit = if periods == 1 {
+                1e7
+            } else {
+                MAX_TABLE_SAMPLES as f64
+            };
+            ((samples - whole).abs() <= 1e-9 * samples && (1.0..=limit).contains(&whole))
+                .then_some((whole as usize, periods))
+        })
+    }
+
+    /// Builds the maps of the samples of [`Self::table_span`]'s periods, the first starting at
+    /// `start_phase_rad`. Returns `None` when no such table exists or its maps would hold more
+    /// than [`MAX_TABLE_BYTES`].
     pub fn build(
         model: &LumpedModel,
         integrator: &mut SplitStepRk4,
@@ -183,13 +237,14 @@ impl TransitionTable {
         sample_period_s: f64,
         start_phase_rad: f64,
     ) -> Option<Self> {
-        let samples = Self::samples_per_period(model, speed_rad_s, sample_period_s)?;
+        let (samples, periods) = Self::table_span(model, speed_rad_s, sample_period_s)?;
         let layout = model.layout();
         let mut table = Self {
             speed_rad_s,
+            periods,
             sample_period_s,
             start_phase_rad,
-            phase_step_rad: model.period_angle_rad() / samples as f64,
+            phase_step_rad: periods as f64 * model.period_angle_rad() / samples as f64,
             maps: Vec::with_capacity(samples),
             mechanical_maps: Vec::new(),
             tail_maps: Vec::new(),
@@ -199,26 +254,40 @@ impl TransitionTable {
             blocks: layout.blocks.iter().map(|b| (b.start, b.len)).collect(),
             off_grid: None,
         };
-        // Samples per mesh cycle, when a period holds a whole number of them (then samples
-        // that far apart may share a mechanical map), and the map of the first healthy sample
-        // at each position of the cycle.
-        let cycles = model.period_mesh_cycles() as usize;
-        let samples_per_mesh_cycle =
-            (cycles > 0 && samples % cycles == 0).then_some(samples / cycles);
-        let mut shared: Vec<Option<usize>> = vec![None; samples_per_mesh_cycle.unwrap_or(0)];
+        // Samples that far apart fall on the same position of the mesh cycle (and may share a
+        // mechanical map), and the map of the first healthy sample at each position.
+        let repeat = table.mesh_position_repeat(model, samples);
+        let mut shared: Vec<Option<usize>> = vec![None; repeat.unwrap_or(0)];
+        // Over several periods, a position whose shared map one more sample has matched is
+        // not built again (set-up about Q times shorter); over one, every sample is checked.
+        let mut checked = vec![false; shared.len()];
+        let mechanical_bytes = (layout.mech_len + 1) * layout.len * 8;
         for index in 0..samples {
             let tail_map = table.tail_map_of(model, integrator, index);
+            if periods > 1
+                && let Some(slot) = repeat.map(|repeat| index % repeat)
+                && checked[slot]
+                && let Some(id) = shared[slot]
+                && let Some(map) = table.healthy_map(model, integrator, index, tail_map, id)
+            {
+                table.maps.push(map);
+                continue;
+            }
             let (map, mechanical) = table.build_map(model, integrator, index, tail_map);
             let healthy = !map.touches_crack && !map.touches_fault;
-            let slot = samples_per_mesh_cycle
-                .filter(|_| healthy)
-                .map(|per_cycle| index % per_cycle);
+            let slot = repeat.filter(|_| healthy).map(|repeat| index % repeat);
             let canonical = slot.and_then(|slot| shared[slot]);
             let id = match canonical {
                 Some(id) if table.mechanical_maps[id].agrees_with(&mechanical, table.state_len) => {
+                    if let Some(slot) = slot {
+                        checked[slot] = true;
+                    }
                     id
                 }
                 _ => {
+                    if (table.mechanical_maps.len() + 1) * mechanical_bytes > MAX_TABLE_BYTES {
+                        return None;
+                    }
                     table.mechanical_maps.push(mechanical);
                     let id = table.mechanical_maps.len() - 1;
                     if let Some(slot) = slot
@@ -235,6 +304,56 @@ impl TransitionTable {
             });
         }
         Some(table)
+    }
+
+    /// The map of sample `index` pointing to mechanical map `id` without building its own, if
+    /// the sample touches no cracked or faulted tooth (only the eccentricity's response, when
+    /// there is one, is integrated: it depends on both gears' angles).
+    fn healthy_map(
+        &self,
+        model: &LumpedModel,
+        integrator: &mut SplitStepRk4,
+        index: usize,
+        tail_map: usize,
+        id: usize,
+    ) -> Option<SampleMap> {
+        let span = self.span_of(index);
+        let eccentric = !model.eccentricity().is_zero();
+        let (transmission_error_response, (coefficients, touches_crack, touches_fault)) =
+            if eccentric {
+                let (mut columns, flags) = self.unit_responses(model, integrator, &span, 0);
+                (columns.pop(), flags)
+            } else {
+                (
+                    None,
+                    integrator.advance_columns(model, &span, &mut [], &[], &[]),
+                )
+            };
+        if touches_crack || touches_fault {
+            return None;
+        }
+        Some(SampleMap {
+            mechanical_map: id,
+            transmission_error_response,
+            tail_map,
+            coefficients,
+            touches_crack,
+            touches_fault,
+            cracked_in_contact: false,
+        })
+    }
+
+    /// The samples after which the sample grid falls on the same position of the mesh cycle
+    /// again (`N / gcd(N, Q C)` for `N` samples over `Q` periods of `C` mesh cycles), when that
+    /// is fewer than the table's samples.
+    fn mesh_position_repeat(&self, model: &LumpedModel, samples: usize) -> Option<usize> {
+        let samples = samples as u64;
+        let cycles = self.periods * model.period_mesh_cycles();
+        if samples == 0 || cycles == 0 {
+            return None;
+        }
+        let repeat = samples / gcd(samples, cycles);
+        (repeat < samples).then_some(repeat as usize)
     }
 
     fn span_of(&self, index: usize) -> SampleSpan {
@@ -364,13 +483,15 @@ impl TransitionTable {
     }
 
     /// Builds the output maps of `clock`'s samples between the model samples, for every sample
-    /// of the period (`q - 1` each), with `steps_per_sample` RK4 steps per whole sample.
+    /// of the table (`q - 1` each), with `steps_per_sample` RK4 steps per whole sample. Returns
+    /// false, and builds nothing, when the table would then hold more than [`MAX_TABLE_BYTES`].
+    #[must_use]
     pub fn build_off_grid(
         &mut self,
         model: &LumpedModel,
         clock: &OffGridClock,
         steps_per_sample: u32,
-    ) {
+    ) -> bool {
         let q = clock.sensor_samples as usize;
         let mut off_grid = OffGridMaps {
             clock: clock.clone(),
@@ -379,19 +500,39 @@ impl TransitionTable {
             map_of: Vec::with_capacity(self.maps.len() * (q - 1)),
         };
         let samples = self.maps.len();
-        let cycles = model.period_mesh_cycles() as usize;
-        let per_cycle = (cycles > 0 && samples.is_multiple_of(cycles)).then_some(samples / cycles);
-        let mut shared: Vec<Option<usize>> = vec![None; per_cycle.unwrap_or(0) * (q - 1)];
+        let repeat = self.mesh_position_repeat(model, samples);
+        let mut shared: Vec<Option<usize>> = vec![None; repeat.unwrap_or(0) * (q - 1)];
+        // As for the transition maps: over several periods a position checked once is shared
+        // without building its map again.
+        let mut checked = vec![false; shared.len()];
+        let mut bytes = self.memory_bytes();
         for index in 0..samples {
             let healthy = !self.maps[index].touches_crack && !self.maps[index].touches_fault;
             for j in 1..q {
-                let map = self.output_map(model, &mut off_grid, index, j);
-                let slot = per_cycle
+                let slot = repeat
                     .filter(|_| healthy)
-                    .map(|per_cycle| (index % per_cycle) * (q - 1) + j - 1);
+                    .map(|repeat| (index % repeat) * (q - 1) + j - 1);
+                if self.periods > 1
+                    && let Some(slot) = slot
+                    && checked[slot]
+                    && let Some(id) = shared[slot]
+                {
+                    off_grid.map_of.push(id);
+                    continue;
+                }
+                let map = self.output_map(model, &mut off_grid, index, j);
                 let id = match slot.and_then(|slot| shared[slot]) {
-                    Some(id) if off_grid.maps[id].agrees_with(&map) => id,
+                    Some(id) if off_grid.maps[id].agrees_with(&map) => {
+                        if let Some(slot) = slot {
+                            checked[slot] = true;
+                        }
+                        id
+                    }
                     _ => {
+                        bytes += map.bytes();
+                        if bytes > MAX_TABLE_BYTES {
+                            return false;
+                        }
                         off_grid.maps.push(map);
                         let id = off_grid.maps.len() - 1;
                         if let Some(slot) = slot
@@ -406,6 +547,7 @@ impl TransitionTable {
             }
         }
         self.off_grid = Some(off_grid);
+        true
     }
 
     /// The output map of fraction `j / q` of sample `index`: the partial span's RK4 applied to
@@ -542,9 +684,14 @@ impl TransitionTable {
         self.start_phase_rad + index as f64 * self.phase_step_rad
     }
 
-    /// Samples per period.
+    /// Samples of the table ([`Self::periods`] periods).
     pub fn len(&self) -> usize {
         self.maps.len()
+    }
+
+    /// Periods the table spans: after [`Self::len`] samples the sample grid is where it was.
+    pub fn periods(&self) -> u64 {
+        self.periods
     }
 
     /// Always false: a table holds at least one sample.
@@ -589,17 +736,10 @@ impl TransitionTable {
             .iter()
             .map(|m| (m.columns.len() + m.forcing_response.len()) * 8)
             .sum();
-        let off_grid: usize = self.off_grid.as_ref().map_or(0, |o| {
-            o.maps
-                .iter()
-                .map(|m| {
-                    (m.matrix.len()
-                        + m.forcing.len()
-                        + m.transmission_error.as_ref().map_or(0, Vec::len))
-                        * 8
-                })
-                .sum()
-        });
+        let off_grid: usize = self
+            .off_grid
+            .as_ref()
+            .map_or(0, |o| o.maps.iter().map(OutputMap::bytes).sum());
         self.maps.len() * per_map
             + mechanical
             + self.tail_maps.iter().map(|t| t.len() * 8).sum::<usize>()

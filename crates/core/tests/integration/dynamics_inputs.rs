@@ -121,7 +121,8 @@ fn speed_ramp_falls_back_and_angle_integrates_the_speed() {
 #[test]
 fn non_integer_period_falls_back_to_general_rk4() {
     let d = DynamicsParams::seed_model();
-    // 2001 rpm: a driven revolution holds 499.75 samples.
+    // 2001 rpm: a driven revolution holds 499.75 samples (1e6 / 2001): the grid repeats only
+    // after 2001 revolutions, beyond any table.
     let sim = DynamicsSimulator::new(
         model(&d),
         settings(IntegratorMode::Fast, 16),
@@ -130,6 +131,42 @@ fn non_integer_period_falls_back_to_general_rk4() {
     )
     .expect("builds");
     assert_eq!(sim.fast_mode_status(), FastModeStatus::NonIntegerPeriod);
+}
+
+#[test]
+fn whole_samples_over_several_periods_run_on_a_table() {
+    // 3000 rpm: a driven revolution (25 mesh cycles) holds 333.33 samples at 20 kHz, so the
+    // sample grid repeats after 3 revolutions (1000 samples, 75 mesh cycles) and falls on the
+    // same position of the mesh cycle every 1000 / gcd(1000, 75) = 40 samples. The table spans
+    // the 3 revolutions; its healthy samples share 40 maps, each revolution's cracked-tooth
+    // samples keep their own; 1200 samples cross its end, and the fast mode gives what the
+    // reference RK4 gives.
+    let d = DynamicsParams::seed_model();
+    let schedule = InputSchedule::constant(60.0, 1.2e-3, 3000.0);
+    let mut sim = DynamicsSimulator::new(
+        model(&d),
+        settings(IntegratorMode::Fast, 16),
+        schedule.clone(),
+        crack_shape(),
+    )
+    .expect("builds");
+    sim.settle().expect("settles");
+    assert_eq!(sim.fast_mode_status(), FastModeStatus::Table);
+    let table = sim.table().expect("a table over 3 periods");
+    assert_eq!((table.len(), table.periods()), (1000, 3));
+    assert_eq!(table.mechanical_map_count(), 40 + table.cracked_samples());
+    let (fast, reference) = both(schedule, 1200);
+    let error = relative_error(&driver_accel_y(&fast), &driver_accel_y(&reference));
+    eprintln!("3000 rpm: fast vs reference {error:e}");
+    assert!(error < 1e-8, "error {error}");
+    // The tachometer angle advances at the set speed across the table's end.
+    let rad_s = 3000.0 * std::f64::consts::TAU / 60.0;
+    let advance = fast[1199].driver_angle_rad - fast[0].driver_angle_rad;
+    let expected = rad_s * 1199.0 / 20_000.0;
+    assert!(
+        (advance - expected).abs() < 1e-9 * expected,
+        "{advance} vs {expected}"
+    );
 }
 
 #[test]

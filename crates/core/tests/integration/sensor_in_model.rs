@@ -266,6 +266,25 @@ fn commensurate_sensor_clock_is_sampled_exactly_between_model_samples() {
     }
 }
 
+/// The same at 3000 rpm, where a revolution of the cracked gear holds 333.33 samples and the
+/// fast mode's table spans 3 of them (1000 samples, physics::transition): its output maps
+/// between the model samples, shared by position in the mesh cycle as its transition maps are,
+/// give what the direct run gives (the settling's 1002 samples put the table's end inside the
+/// 1000 compared).
+#[test]
+fn commensurate_sensor_clock_on_a_table_over_several_revolutions() {
+    let mut config = engine_config(SensorPreset::Iis3dwb, IntegratorMode::Fast);
+    config.operating.driver_speed_rpm = 3000.0;
+    let mut simulator = config.dynamics_simulator(config.constant_inputs()).unwrap();
+    simulator.settle().unwrap();
+    let table = simulator.table().expect("a table");
+    assert_eq!((table.len(), table.periods()), (1000, 3));
+    for (axis, error) in own_clock_error(&config, 80_000.0 / 3.0).iter().enumerate() {
+        eprintln!("3000 rpm axis {axis}: {error:e}");
+        assert!(*error < 1e-9, "axis {axis}: {error:e}");
+    }
+}
+
 /// A clock that is no ratio of small numbers to the model's (80/3 kHz against a 21 kHz model:
 /// 63/80) is interpolated (quintic Hermite on a 42 kHz grid): it matches direct sampling at its
 /// own instants to the interpolation error documented in `sim` (2e-5 of a line at the 6.3 kHz
