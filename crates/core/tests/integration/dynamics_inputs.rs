@@ -6,9 +6,10 @@
 use crate::dynamics_common;
 
 use dynamics_common::*;
+use gearbox_sim_core::physics::transition::{MAX_TABLE_PERIODS, MAX_TABLE_SAMPLES};
 use gearbox_sim_core::physics::{
     DynamicsParams, DynamicsSample, DynamicsSimulator, FastModeStatus, InputSchedule,
-    IntegratorMode, Profile,
+    IntegratorMode, Profile, TransitionTable,
 };
 
 fn both(schedule: InputSchedule, samples: usize) -> (Vec<DynamicsSample>, Vec<DynamicsSample>) {
@@ -167,6 +168,24 @@ fn whole_samples_over_several_periods_run_on_a_table() {
         (advance - expected).abs() < 1e-9 * expected,
         "{advance} vs {expected}"
     );
+}
+
+#[test]
+fn a_table_spans_the_fewest_revolutions_that_hold_whole_samples() {
+    // A driven revolution at driver speed N rpm holds 1e6 / N samples at 20 kHz (500 at 2000).
+    let m = model(&DynamicsParams::seed_model());
+    let span = |rpm: f64| {
+        TransitionTable::table_span(&m, rpm * std::f64::consts::TAU / 60.0, 1.0 / 20_000.0)
+    };
+    assert_eq!(span(2000.0), Some((500, 1)));
+    assert_eq!(span(1500.0), Some((2000, 3)));
+    assert_eq!(span(2100.0), Some((10_000, 21)));
+    assert_eq!(span(1050.0), Some((MAX_TABLE_SAMPLES, 21)));
+    // 40 000 samples in 41 revolutions: more samples than a table may hold.
+    assert_eq!(span(1025.0), None);
+    // 1e6 samples in 2001 revolutions: more revolutions than a table may span.
+    const { assert!(MAX_TABLE_PERIODS < 2001) };
+    assert_eq!(span(2001.0), None);
 }
 
 #[test]
