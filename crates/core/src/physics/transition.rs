@@ -190,20 +190,54 @@ impl OutputMap {
     }
 }
 
-impl TransitionTable {
-    /// Samples per period at `speed_rad_s` and `sample_period_s`, when it is a whole number
-    /// (within 1e-9 relative), else `None`.
-    pub fn samples_per_period(
-        model: &LumpedModel,
-        speed_rad_s: f64,
-        sample_period_s: f64,
-    ) -> Option<usize> {
-        match Self::table_span(model, speed_rad_s, sample_period_s) {
-            Some((samples, 1)) => Some(samples),
-            _ => None,
+/// The map shared at each position of the mesh cycle while a table is built: the first
+/// healthy sample's there, and whether a later sample has matched it. Over several periods a
+/// matched position is settled: its later samples take the map without building their own.
+struct SharedPositions {
+    map_at: Vec<Option<usize>>,
+    matched: Vec<bool>,
+    settle: bool,
+}
+
+impl SharedPositions {
+    fn new(positions: usize, periods: u64) -> Self {
+        Self {
+            map_at: vec![None; positions],
+            matched: vec![false; positions],
+            settle: periods > 1,
         }
     }
 
+    /// The map a sample at `slot` is checked against.
+    fn candidate(&self, slot: Option<usize>) -> Option<usize> {
+        slot.and_then(|slot| self.map_at[slot])
+    }
+
+    /// The map a sample at `slot` takes unbuilt, once the position is settled.
+    fn settled(&self, slot: usize) -> Option<usize> {
+        (self.settle && self.matched[slot])
+            .then(|| self.map_at[slot])
+            .flatten()
+    }
+
+    /// A sample at `slot` agreed with its candidate.
+    fn matched(&mut self, slot: Option<usize>) {
+        if let Some(slot) = slot {
+            self.matched[slot] = true;
+        }
+    }
+
+    /// Map `id` was built for a sample at `slot`: the position's map if it has none yet.
+    fn offer(&mut self, slot: Option<usize>, id: usize) {
+        if let Some(slot) = slot
+            && self.map_at[slot].is_none()
+        {
+            self.map_at[slot] = Some(id);
+        }
+    }
+}
+
+impl TransitionTable {
     /// The samples and the periods of the shortest table at `speed_rad_s` and
     /// `sample_period_s`: the fewest periods (at most [`MAX_TABLE_PERIODS`]) that hold a whole
     /// number of samples (within 1e-9 relative; at most [`MAX_TABLE_SAMPLES`] when more than
@@ -257,17 +291,11 @@ impl TransitionTable {
         // Samples that far apart fall on the same position of the mesh cycle (and may share a
         // mechanical map), and the map of the first healthy sample at each position.
         let repeat = table.mesh_position_repeat(model, samples);
-        let mut shared: Vec<Option<usize>> = vec![None; repeat.unwrap_or(0)];
-        // Over several periods, a position whose shared map one more sample has matched is
-        // not built again (set-up about Q times shorter); over one, every sample is checked.
-        let mut checked = vec![false; shared.len()];
+        let mut shared = SharedPositions::new(repeat.unwrap_or(0), periods);
         let mechanical_bytes = (layout.mech_len + 1) * layout.len * 8;
         for index in 0..samples {
             let tail_map = table.tail_map_of(model, integrator, index);
-            if periods > 1
-                && let Some(slot) = repeat.map(|repeat| index % repeat)
-                && checked[slot]
-                && let Some(id) = shared[slot]
+            if let Some(id) = repeat.and_then(|repeat| shared.settled(index % repeat))
                 && let Some(map) = table.healthy_map(model, integrator, index, tail_map, id)
             {
                 table.maps.push(map);
@@ -276,12 +304,9 @@ impl TransitionTable {
             let (map, mechanical) = table.build_map(model, integrator, index, tail_map);
             let healthy = !map.touches_crack && !map.touches_fault;
             let slot = repeat.filter(|_| healthy).map(|repeat| index % repeat);
-            let canonical = slot.and_then(|slot| shared[slot]);
-            let id = match canonical {
+            let id = match shared.candidate(slot) {
                 Some(id) if table.mechanical_maps[id].agrees_with(&mechanical, table.state_len) => {
-                    if let Some(slot) = slot {
-                        checked[slot] = true;
-                    }
+                    shared.matched(slot);
                     id
                 }
                 _ => {
@@ -290,11 +315,7 @@ impl TransitionTable {
                     }
                     table.mechanical_maps.push(mechanical);
                     let id = table.mechanical_maps.len() - 1;
-                    if let Some(slot) = slot
-                        && shared[slot].is_none()
-                    {
-                        shared[slot] = Some(id);
-                    }
+                    shared.offer(slot, id);
                     id
                 }
             };
@@ -501,10 +522,7 @@ impl TransitionTable {
         };
         let samples = self.maps.len();
         let repeat = self.mesh_position_repeat(model, samples);
-        let mut shared: Vec<Option<usize>> = vec![None; repeat.unwrap_or(0) * (q - 1)];
-        // As for the transition maps: over several periods a position checked once is shared
-        // without building its map again.
-        let mut checked = vec![false; shared.len()];
+        let mut shared = SharedPositions::new(repeat.unwrap_or(0) * (q - 1), self.periods);
         let mut bytes = self.memory_bytes();
         for index in 0..samples {
             let healthy = !self.maps[index].touches_crack && !self.maps[index].touches_fault;
@@ -512,20 +530,14 @@ impl TransitionTable {
                 let slot = repeat
                     .filter(|_| healthy)
                     .map(|repeat| (index % repeat) * (q - 1) + j - 1);
-                if self.periods > 1
-                    && let Some(slot) = slot
-                    && checked[slot]
-                    && let Some(id) = shared[slot]
-                {
+                if let Some(id) = slot.and_then(|slot| shared.settled(slot)) {
                     off_grid.map_of.push(id);
                     continue;
                 }
                 let map = self.output_map(model, &mut off_grid, index, j);
-                let id = match slot.and_then(|slot| shared[slot]) {
+                let id = match shared.candidate(slot) {
                     Some(id) if off_grid.maps[id].agrees_with(&map) => {
-                        if let Some(slot) = slot {
-                            checked[slot] = true;
-                        }
+                        shared.matched(slot);
                         id
                     }
                     _ => {
@@ -535,11 +547,7 @@ impl TransitionTable {
                         }
                         off_grid.maps.push(map);
                         let id = off_grid.maps.len() - 1;
-                        if let Some(slot) = slot
-                            && shared[slot].is_none()
-                        {
-                            shared[slot] = Some(id);
-                        }
+                        shared.offer(slot, id);
                         id
                     }
                 };
