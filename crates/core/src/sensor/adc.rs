@@ -51,10 +51,30 @@ impl Digitiser {
             _ => (value_mps2, false),
         };
         let output = match self.lsb_mps2 {
-            Some(lsb) => (clamped / lsb).round().clamp(self.min_code, self.max_code) * lsb,
+            Some(lsb) => {
+                round_half_away_from_zero(clamped / lsb).clamp(self.min_code, self.max_code) * lsb
+            }
             None => clamped,
         };
         (output, saturated)
+    }
+}
+
+/// `x.round()` without the call: on the baseline x86-64 target (no SSE4.1) `f64::round` is a
+/// libm call, 2.6 % of the engine's profile with two sensors. The same value for every `x`,
+/// the sign of a zero included.
+#[inline(always)]
+fn round_half_away_from_zero(x: f64) -> f64 {
+    // 2^52: from there on every f64 is an integer.
+    if x.is_nan() || x.abs() >= 4_503_599_627_370_496.0 {
+        return x;
+    }
+    // Truncation by the cast is exact below 2^52; copysign keeps round(-0.3) = -0.
+    let truncated = ((x as i64) as f64).copysign(x);
+    if (x - truncated).abs() >= 0.5 {
+        truncated + x.signum()
+    } else {
+        truncated
     }
 }
 
@@ -74,5 +94,39 @@ mod tests {
         assert_eq!(adc.convert(-9.0), (-4.0, true));
         let passthrough = Digitiser::new(None, None);
         assert_eq!(passthrough.convert(1e9), (1e9, false));
+    }
+
+    #[test]
+    fn rounding_is_f64_round_to_the_bit() {
+        let mut values = vec![
+            0.0,
+            -0.0,
+            0.3,
+            -0.3,
+            0.5,
+            -0.5,
+            1.5,
+            -2.5,
+            0.499_999_999_999_999_94,
+            -0.499_999_999_999_999_94,
+            4_503_599_627_370_495.5,
+            -4_503_599_627_370_495.5,
+            4_503_599_627_370_496.0,
+            1e300,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+            f64::MIN_POSITIVE,
+        ];
+        // Every quarter and a pseudo-random spread over the 16-bit codes.
+        values.extend((-400..=400).map(|k| f64::from(k) * 0.25));
+        values.extend((0..10_000).map(|k| ((k as f64 * 0.618_033_988_7).fract() - 0.5) * 70_000.0));
+        for x in values {
+            assert_eq!(
+                round_half_away_from_zero(x).to_bits(),
+                x.round().to_bits(),
+                "x = {x:e}"
+            );
+        }
+        assert!(round_half_away_from_zero(f64::NAN).is_nan());
     }
 }
