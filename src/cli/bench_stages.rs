@@ -9,7 +9,8 @@
 //!   `ModelOutputs::GroundTruth`); its same-model ratio is to `fast_node_model`.
 //! - `engine_own_clock`: as `engine_node_model` with both sensors IIS3DWB (26.667 kHz, off the
 //!   model grid: sampled between the model samples, physics::off_grid).
-//! - `features`: one feature extractor alone (default window) on a 20 kHz signal, per channel.
+//! - `features`: one feature extractor alone (default window) on a 20 kHz signal, per channel,
+//!   timed after a first window (its FFT plans and buffers made).
 //! - `csv`, `bag`: `gearbox_sim simulate --out FILE` / `--bag DIR` with the driver sensor,
 //!   in-process; `dataset_run`: `gearbox_sim dataset` of one run on one worker. These time runs
 //!   of T and 2T simulated seconds and take `T / (wall(2T) - wall(T))`, so set-up, settling
@@ -73,14 +74,17 @@ fn dynamics_factor(
         .map_err(|e| e.to_string())
 }
 
-/// Real-time factor of one feature extractor (default window) fed a 20 kHz signal.
+/// Steady-state real-time factor of one feature extractor (default window) fed a 20 kHz
+/// signal: a first window (the FFT plans made, the buffers sized) is pushed before the clock
+/// starts, as set-up cancels in the other stages.
 fn features_factor(config: &GearboxConfig, model_seconds: f64) -> Result<f64, String> {
     let rate = 20_000.0;
     let feature_config = config.feature_config(rate);
     let teeth = feature_config.tracked_gear_teeth;
     let shaft_hz = feature_config.nominal_tracked_shaft_frequency_hz;
+    let warm_up = feature_config.window_len();
     let mut extractor = FeatureExtractor::new(feature_config, 0.0).map_err(|e| e.to_string())?;
-    let n = (model_seconds * rate).round() as usize;
+    let n = warm_up + (model_seconds * rate).round() as usize;
     let mesh_hz = shaft_hz * f64::from(teeth);
     // A mesh line with shaft-rate modulation and a deterministic broadband part.
     let signal: Vec<f64> = (0..n)
@@ -95,6 +99,10 @@ fn features_factor(config: &GearboxConfig, model_seconds: f64) -> Result<f64, St
         .map(|i| std::f64::consts::TAU * shaft_hz * i as f64 / rate)
         .collect();
     let mut windows = 0usize;
+    extractor
+        .push_with(&signal[..warm_up], &angles[..warm_up], |_| ())
+        .map_err(|e| e.to_string())?;
+    let (signal, angles) = (&signal[warm_up..], &angles[warm_up..]);
     let start = Instant::now();
     for (chunk, angle_chunk) in signal.chunks(200).zip(angles.chunks(200)) {
         extractor
