@@ -637,7 +637,7 @@ impl Publishing<'_> {
                 .map(|m| {
                     start + Pacer::wake_offset(self.pacer.deadline(m.due_ns), self.publish_period)
                 })
-                .unwrap_or_else(|| Instant::now() + Duration::from_secs(1));
+                .unwrap_or_else(|| Instant::now() + IDLE_WAKE);
             // A chunk that arrives while messages are pending holds none due before them (chunks
             // come in time order), so it waits for the next wake-up: one wake-up per due
             // message instead of one per chunk as well.
@@ -869,6 +869,10 @@ struct Chunk {
     skipped: u64,
 }
 
+/// Longest sleep of the publishing loop with nothing pending: the chunks that hold no message
+/// are not sent, so this is how soon a new subscriber's topic is built for.
+const IDLE_WAKE: Duration = Duration::from_millis(25);
+
 /// Chunks the simulation may run ahead of publication (bounded: flat memory, and the
 /// back-pressure of an unpaced run).
 const CHUNK_QUEUE: usize = 8;
@@ -953,6 +957,7 @@ impl Simulation {
         let mut max_chunk = Duration::ZERO;
         let mut block = Block::default();
         let mut simulated_ns: i64 = 0;
+        let mut unsent_skipped = 0;
         let result = loop {
             if self.stop.load(Ordering::SeqCst)
                 || self.duration_ns.is_some_and(|d| simulated_ns >= d)
@@ -995,18 +1000,32 @@ impl Simulation {
             let mut messages = Vec::new();
             self.builder
                 .push(&block, &self.engine, &status, &mut messages);
-            let chunk = Chunk {
-                messages,
-                skipped: self.builder.take_skipped(),
-            };
+            unsent_skipped += self.builder.take_skipped();
             simulated_ns += self.chunk_ns;
             let spent = began.elapsed();
             compute += spent;
             max_chunk = max_chunk.max(spent);
+            // A chunk without messages (nobody takes the topics it holds) is not sent: it would
+            // only wake the publishing loop (400 times a second at the defaults); what it did
+            // not build is counted with the next chunk that is sent.
+            if messages.is_empty() {
+                continue;
+            }
+            let chunk = Chunk {
+                messages,
+                skipped: std::mem::take(&mut unsent_skipped),
+            };
             if self.chunks.send_blocking(chunk).is_err() {
                 break Ok(());
             }
         };
+        if unsent_skipped > 0 {
+            // The count of the last chunks, for the stop summary (the loop may be gone).
+            let _ = self.chunks.send_blocking(Chunk {
+                messages: Vec::new(),
+                skipped: unsent_skipped,
+            });
+        }
         SimulationOutcome {
             result,
             compute,
