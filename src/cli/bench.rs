@@ -161,10 +161,11 @@ pub struct StageResult {
     /// Simulated seconds per wall-clock second in steady state (median); for `features`, per
     /// channel.
     pub realtime_factor: f64,
-    /// `realtime_factor` over the bare fast mode's (`fast` in `modes`), measured in this run.
+    /// The median over the stage's runs of its real-time factor over the bare fast mode's
+    /// (the configured model, `fast` in `modes`), timed over as long right after each run.
     pub ratio_to_fast: f64,
-    /// `realtime_factor` over the bare fast mode of the same model (`fast`, or
-    /// `fast_node_model` for the stages that build the node's model).
+    /// The same against the bare fast mode of the same model (`fast`, or `fast_node_model`
+    /// for the stages that build the node's model).
     pub ratio_to_same_model: f64,
 }
 
@@ -395,7 +396,7 @@ pub fn measure(args: &BenchArgs) -> Result<BenchReport, BenchCommandError> {
         &config,
         args.stage_duration_s,
         repeats,
-        [modes[0].realtime_factor, modes[1].realtime_factor],
+        [&fast_cfg, &node_model],
         args.config.params_file.as_deref(),
     )?;
     Ok(BenchReport {

@@ -1,7 +1,8 @@
 //! The pipeline stages of `gearbox_sim bench` (issue 10): what users run, each timed as a
-//! real-time factor and set against the bare fast mode of the same model measured in the same
-//! run (the ratios are what the targets are stated in; absolute times on shared machines are
-//! noisy).
+//! real-time factor and set against the bare fast mode of the same model, which is timed over
+//! as long right after each of the stage's runs (the ratios are what the targets are stated
+//! in; absolute times on shared machines are noisy, and drift over a bench by tens of percent,
+//! so a ratio compares runs made seconds apart, not minutes).
 //!
 //! - `engine`: the engine with both sensors fitted (the configured presets, both sides) and
 //!   the features on, every model output as configured (band-limited ones included).
@@ -32,7 +33,7 @@ use clap::Parser;
 use super::bench::{BenchCommandError, StageResult, median};
 use super::{Cli, Command};
 use gearbox_sim_core::config::GearboxConfig;
-use gearbox_sim_core::physics::{InputSchedule, Profile};
+use gearbox_sim_core::physics::{DynamicsSample, DynamicsSimulator, InputSchedule, Profile};
 use gearbox_sim_core::sensor::SensorPreset;
 use gearbox_sim_core::signal::FeatureExtractor;
 use gearbox_sim_core::sim::{Block, Gearbox, ModelOutputs};
@@ -135,19 +136,57 @@ fn command_wall_s(argv: &[String]) -> Result<f64, String> {
     Ok(start.elapsed().as_secs_f64())
 }
 
-/// Steady-state real-time factor of a command whose simulated length is `argv_for(T)`'s.
+/// Steady-state real-time factor of a command whose simulated length is `argv_for(T)`'s, from
+/// the `run`-th pair of runs of T and 2T.
 fn command_factor(
     model_seconds: f64,
-    repeats: u32,
-    mut argv_for: impl FnMut(f64, usize) -> Result<Vec<String>, String>,
+    run: usize,
+    argv_for: &mut impl FnMut(f64, usize) -> Result<Vec<String>, String>,
 ) -> Result<f64, String> {
-    let mut factors = Vec::new();
-    for run in 0..repeats as usize {
-        let short = command_wall_s(&argv_for(model_seconds, 2 * run)?)?;
-        let long = command_wall_s(&argv_for(2.0 * model_seconds, 2 * run + 1)?)?;
-        factors.push(model_seconds / (long - short).max(1e-9));
+    let short = command_wall_s(&argv_for(model_seconds, 2 * run)?)?;
+    let long = command_wall_s(&argv_for(2.0 * model_seconds, 2 * run + 1)?)?;
+    Ok(model_seconds / (long - short).max(1e-9))
+}
+
+/// A settled fast-mode simulator kept for the whole bench: after each run of a stage it is
+/// timed over the same simulated length, so that a stage's ratio compares runs made seconds
+/// apart (this machine's speed drifts over a bench by tens of percent).
+struct PairedFast {
+    sim: DynamicsSimulator,
+    buffer: Vec<DynamicsSample>,
+    sample_rate_hz: f64,
+}
+
+impl PairedFast {
+    fn new(config: &GearboxConfig) -> Result<Self, String> {
+        let mut sim = config
+            .dynamics_simulator(config.constant_inputs())
+            .map_err(|e| e.to_string())?;
+        sim.settle().map_err(|e| e.to_string())?;
+        let sample_rate_hz = config.simulation.sample_rate_hz;
+        let batch = ((0.01 * sample_rate_hz).round() as usize).max(1);
+        Ok(Self {
+            sim,
+            buffer: vec![DynamicsSample::default(); batch],
+            sample_rate_hz,
+        })
     }
-    Ok(median(factors))
+
+    /// Real-time factor of the next `model_seconds`.
+    fn factor(&mut self, model_seconds: f64) -> Result<f64, String> {
+        let total = ((model_seconds * self.sample_rate_hz).round() as usize).max(1);
+        let start = Instant::now();
+        let mut done = 0;
+        while done < total {
+            let n = self.buffer.len().min(total - done);
+            self.sim
+                .fill(&mut self.buffer[..n])
+                .map_err(|e| e.to_string())?;
+            done += n;
+        }
+        std::hint::black_box(&self.buffer);
+        Ok(done as f64 / self.sample_rate_hz / start.elapsed().as_secs_f64())
+    }
 }
 
 fn base_argv(command: &str, params_file: Option<&Path>) -> Vec<String> {
@@ -159,12 +198,19 @@ fn base_argv(command: &str, params_file: Option<&Path>) -> Vec<String> {
     argv
 }
 
+/// A stage's median real-time factor and its median ratios to the paired fast runs.
+struct Measured {
+    realtime_factor: f64,
+    ratio_to_fast: f64,
+    ratio_to_same_model: f64,
+}
+
 /// Measures every stage.
 pub fn measure(
     config: &GearboxConfig,
     model_seconds: f64,
     repeats: u32,
-    fast_factors: [f64; 2],
+    fast_configs: [&GearboxConfig; 2],
     params_file: Option<&Path>,
 ) -> Result<Vec<StageResult>, BenchCommandError> {
     let dir = tempfile::tempdir().map_err(BenchCommandError::Io)?;
@@ -181,109 +227,151 @@ pub fn measure(
         driver_speed_rpm: Profile::ramp(0.0, 2.0 * model_seconds, 1500.0, 2500.0),
         ..InputSchedule::constant(torque, depth, speed)
     };
-    let repeat = |f: &mut dyn FnMut() -> Result<f64, String>| -> Result<f64, String> {
-        let mut values = Vec::new();
-        for _ in 0..repeats {
-            values.push(f()?);
+    let paired = |config| PairedFast::new(config).map_err(stage_error("fast (paired)"));
+    let (mut fast, mut fast_node_model) = (paired(fast_configs[0])?, paired(fast_configs[1])?);
+    // Each run of a stage, then the bare fast mode of the configured model and (for the
+    // stages that build the node's model) of that model over as long: (median factor, median
+    // ratio to fast, median ratio to the same model).
+    let mut repeat = |node_model: bool,
+                      f: &mut dyn FnMut(usize) -> Result<f64, String>|
+     -> Result<Measured, String> {
+        let (mut factors, mut to_fast, mut to_same) = (Vec::new(), Vec::new(), Vec::new());
+        for run in 0..repeats as usize {
+            let factor = f(run)?;
+            let configured = fast.factor(model_seconds)?;
+            let same = if node_model {
+                fast_node_model.factor(model_seconds)?
+            } else {
+                configured
+            };
+            factors.push(factor);
+            to_fast.push(factor / configured);
+            to_same.push(factor / same);
         }
-        Ok(median(values))
+        Ok(Measured {
+            realtime_factor: median(factors),
+            ratio_to_fast: median(to_fast),
+            ratio_to_same_model: median(to_same),
+        })
     };
     let sensor = config.sensors.driver.preset.name().to_string();
     let csv_path = dir.path().join("bench.csv");
     let spec_path = dir.path().join("spec.yaml");
-    let mut stages: Vec<(&'static str, &'static str, f64)> = Vec::new();
-    let mut add = |stage: &'static str, what: &'static str, factor: Result<f64, String>| {
-        factor
-            .map(|f| stages.push((stage, what, f)))
+    let mut stages = Vec::new();
+    let mut add = |stage: &'static str, what: &'static str, measured: Result<Measured, String>| {
+        measured
+            .map(|m| {
+                stages.push(StageResult {
+                    stage,
+                    what,
+                    realtime_factor: m.realtime_factor,
+                    ratio_to_fast: m.ratio_to_fast,
+                    ratio_to_same_model: m.ratio_to_same_model,
+                })
+            })
             .map_err(stage_error(stage))
     };
     add(
         "engine",
         "both sensors + features, every model output as configured",
-        repeat(&mut || engine_factor(&both, ModelOutputs::AsConfigured, model_seconds)),
+        repeat(false, &mut |_| {
+            engine_factor(&both, ModelOutputs::AsConfigured, model_seconds)
+        }),
     )?;
     add(
         "engine_node_model",
         "both sensors + features, the model the node and datasets build",
-        repeat(&mut || engine_factor(&both, ModelOutputs::GroundTruth, model_seconds)),
+        repeat(true, &mut |_| {
+            engine_factor(&both, ModelOutputs::GroundTruth, model_seconds)
+        }),
     )?;
     add(
         "engine_own_clock",
         "as engine_node_model with two IIS3DWB at 26.667 kHz",
-        repeat(&mut || engine_factor(&own_clock, ModelOutputs::GroundTruth, model_seconds)),
+        repeat(true, &mut |_| {
+            engine_factor(&own_clock, ModelOutputs::GroundTruth, model_seconds)
+        }),
     )?;
     add(
         "features",
         "one feature extractor, default window, per channel",
-        repeat(&mut || features_factor(config, model_seconds.max(2.0))),
+        repeat(false, &mut |_| {
+            features_factor(config, model_seconds.max(2.0))
+        }),
     )?;
     add(
         "csv",
         "simulate --out FILE.csv --sensor (configured preset)",
-        command_factor(model_seconds, repeats, |t, _| {
-            let mut argv = base_argv("simulate", params_file);
-            argv.extend(
-                [
-                    "--duration-s",
-                    &t.to_string(),
-                    "--sensor",
-                    &sensor,
-                    "--out",
-                    &csv_path.display().to_string(),
-                ]
-                .map(String::from),
-            );
-            Ok(argv)
+        repeat(false, &mut |run| {
+            command_factor(model_seconds, run, &mut |t, _| {
+                let mut argv = base_argv("simulate", params_file);
+                argv.extend(
+                    [
+                        "--duration-s",
+                        &t.to_string(),
+                        "--sensor",
+                        &sensor,
+                        "--out",
+                        &csv_path.display().to_string(),
+                    ]
+                    .map(String::from),
+                );
+                Ok(argv)
+            })
         }),
     )?;
     add(
         "bag",
         "simulate --bag DIR --sensor (configured preset)",
-        command_factor(model_seconds, repeats, |t, run| {
-            let mut argv = base_argv("simulate", params_file);
-            let bag = dir.path().join(format!("bag{run}"));
-            argv.extend(
-                [
-                    "--duration-s",
-                    &t.to_string(),
-                    "--sensor",
-                    &sensor,
-                    "--bag",
-                    &bag.display().to_string(),
-                ]
-                .map(String::from),
-            );
-            Ok(argv)
+        repeat(false, &mut |run| {
+            command_factor(model_seconds, run, &mut |t, run| {
+                let mut argv = base_argv("simulate", params_file);
+                let bag = dir.path().join(format!("bag{run}"));
+                argv.extend(
+                    [
+                        "--duration-s",
+                        &t.to_string(),
+                        "--sensor",
+                        &sensor,
+                        "--bag",
+                        &bag.display().to_string(),
+                    ]
+                    .map(String::from),
+                );
+                Ok(argv)
+            })
         }),
     )?;
     add(
         "dataset_run",
         "dataset: one run at the defaults (tables, raw windows), one worker",
-        command_factor(model_seconds, repeats, |t, run| {
-            let spec = format!(
-                "name: bench\nseed: 1\nduration_s: {t}\nraw_windows: true\nbags: false\n\
+        repeat(true, &mut |run| {
+            command_factor(model_seconds, run, &mut |t, run| {
+                let spec = format!(
+                    "name: bench\nseed: 1\nduration_s: {t}\nraw_windows: true\nbags: false\n\
                  groups:\n  - label: one\n    repeats: 1\n    grid:\n      crack_depth_m: [{depth}]\n"
-            );
-            std::fs::write(&spec_path, spec).map_err(|e| e.to_string())?;
-            let out = dir.path().join(format!("dataset{run}"));
-            Ok([
-                "gearbox_sim",
-                "dataset",
-                "--spec",
-                &spec_path.display().to_string(),
-                "--out",
-                &out.display().to_string(),
-                "--jobs",
-                "1",
-            ]
-            .map(String::from)
-            .to_vec())
+                );
+                std::fs::write(&spec_path, spec).map_err(|e| e.to_string())?;
+                let out = dir.path().join(format!("dataset{run}"));
+                Ok([
+                    "gearbox_sim",
+                    "dataset",
+                    "--spec",
+                    &spec_path.display().to_string(),
+                    "--out",
+                    &out.display().to_string(),
+                    "--jobs",
+                    "1",
+                ]
+                .map(String::from)
+                .to_vec())
+            })
         }),
     )?;
     add(
         "several_revolutions_speed",
         "dynamics at 1500 rpm (a whole number of samples in 3 revolutions)",
-        repeat(&mut || {
+        repeat(false, &mut |_| {
             dynamics_factor(
                 config,
                 InputSchedule::constant(torque, depth, 1500.0),
@@ -294,7 +382,7 @@ pub fn measure(
     add(
         "non_whole_speed",
         "dynamics at 2001 rpm (no whole number of samples per revolution)",
-        repeat(&mut || {
+        repeat(false, &mut |_| {
             dynamics_factor(
                 config,
                 InputSchedule::constant(torque, depth, 2001.0),
@@ -305,22 +393,9 @@ pub fn measure(
     add(
         "speed_ramp",
         "dynamics during a 1500 -> 2500 rpm run-up",
-        repeat(&mut || dynamics_factor(config, ramp.clone(), model_seconds)),
+        repeat(false, &mut |_| {
+            dynamics_factor(config, ramp.clone(), model_seconds)
+        }),
     )?;
-    Ok(stages
-        .into_iter()
-        .map(|(stage, what, realtime_factor)| {
-            let node_model = matches!(
-                stage,
-                "engine_node_model" | "engine_own_clock" | "dataset_run"
-            );
-            StageResult {
-                stage,
-                what,
-                realtime_factor,
-                ratio_to_fast: realtime_factor / fast_factors[0],
-                ratio_to_same_model: realtime_factor / fast_factors[usize::from(node_model)],
-            }
-        })
-        .collect())
+    Ok(stages)
 }
