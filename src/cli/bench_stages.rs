@@ -255,6 +255,22 @@ pub fn measure(
         })
     };
     let sensor = config.sensors.driver.preset.name().to_string();
+    // `simulate` of `t` seconds with the driver sensor, written by `output_flag` to `output`.
+    let simulate_argv = |t: f64, output_flag: &str, output: &Path| {
+        let mut argv = base_argv("simulate", params_file);
+        argv.extend(
+            [
+                "--duration-s",
+                &t.to_string(),
+                "--sensor",
+                &sensor,
+                output_flag,
+                &output.display().to_string(),
+            ]
+            .map(String::from),
+        );
+        argv
+    };
     let csv_path = dir.path().join("bench.csv");
     let spec_path = dir.path().join("spec.yaml");
     let mut stages = Vec::new();
@@ -304,19 +320,7 @@ pub fn measure(
         "simulate --out FILE.csv --sensor (configured preset)",
         repeat(false, &mut |run| {
             command_factor(model_seconds, run, &mut |t, _| {
-                let mut argv = base_argv("simulate", params_file);
-                argv.extend(
-                    [
-                        "--duration-s",
-                        &t.to_string(),
-                        "--sensor",
-                        &sensor,
-                        "--out",
-                        &csv_path.display().to_string(),
-                    ]
-                    .map(String::from),
-                );
-                Ok(argv)
+                Ok(simulate_argv(t, "--out", &csv_path))
             })
         }),
     )?;
@@ -325,20 +329,11 @@ pub fn measure(
         "simulate --bag DIR --sensor (configured preset)",
         repeat(false, &mut |run| {
             command_factor(model_seconds, run, &mut |t, run| {
-                let mut argv = base_argv("simulate", params_file);
-                let bag = dir.path().join(format!("bag{run}"));
-                argv.extend(
-                    [
-                        "--duration-s",
-                        &t.to_string(),
-                        "--sensor",
-                        &sensor,
-                        "--bag",
-                        &bag.display().to_string(),
-                    ]
-                    .map(String::from),
-                );
-                Ok(argv)
+                Ok(simulate_argv(
+                    t,
+                    "--bag",
+                    &dir.path().join(format!("bag{run}")),
+                ))
             })
         }),
     )?;
