@@ -28,7 +28,8 @@ use super::ConfigArgs;
 use super::error::{CommandError, ErrorKind, usage_if};
 use gearbox_sim_core::config::GearboxConfig;
 use gearbox_sim_core::physics::{
-    DynamicsSample, GearSide, HousingParams, InputSchedule, IntegratorMode, PhysicsError,
+    DynamicsSample, DynamicsSimulator, GearSide, HousingParams, InputSchedule, IntegratorMode,
+    PhysicsError,
 };
 
 /// Output format.
@@ -222,25 +223,50 @@ pub(super) fn timed_run(
     duration_s: f64,
 ) -> Result<(f64, f64), PhysicsError> {
     let start = Instant::now();
-    let mut sim = config.dynamics_simulator(schedule)?;
+    let sim = config.dynamics_simulator(schedule)?;
     let setup_s = start.elapsed().as_secs_f64();
-    sim.settle()?;
-    let fs = config.simulation.sample_rate_hz;
-    let batch = ((0.01 * fs).round() as usize).max(1);
-    let mut buffer = vec![DynamicsSample::default(); batch];
-    let total = (duration_s * fs).round() as usize;
-    let mut sink = 0.0;
-    let start = Instant::now();
-    let mut done = 0;
-    while done < total {
-        let n = batch.min(total - done);
-        sim.fill(&mut buffer[..n])?;
-        sink += buffer[n - 1].driver_accel_mps2[1];
-        done += n;
+    let mut run = SettledRun::new(sim, config.simulation.sample_rate_hz)?;
+    Ok((setup_s, run.factor(duration_s)?))
+}
+
+/// A settled simulator whose next simulated seconds are timed, in batches of 10 ms.
+pub(super) struct SettledRun {
+    sim: DynamicsSimulator,
+    buffer: Vec<DynamicsSample>,
+    sample_rate_hz: f64,
+}
+
+impl SettledRun {
+    /// Settles `sim` (output at `sample_rate_hz`).
+    pub(super) fn new(
+        mut sim: DynamicsSimulator,
+        sample_rate_hz: f64,
+    ) -> Result<Self, PhysicsError> {
+        sim.settle()?;
+        let batch = ((0.01 * sample_rate_hz).round() as usize).max(1);
+        Ok(Self {
+            sim,
+            buffer: vec![DynamicsSample::default(); batch],
+            sample_rate_hz,
+        })
     }
-    let wall = start.elapsed().as_secs_f64();
-    std::hint::black_box(sink);
-    Ok((setup_s, done as f64 / fs / wall))
+
+    /// Real-time factor of the next `duration_s` (at least one sample).
+    pub(super) fn factor(&mut self, duration_s: f64) -> Result<f64, PhysicsError> {
+        let total = ((duration_s * self.sample_rate_hz).round() as usize).max(1);
+        let mut sink = 0.0;
+        let start = Instant::now();
+        let mut done = 0;
+        while done < total {
+            let n = self.buffer.len().min(total - done);
+            self.sim.fill(&mut self.buffer[..n])?;
+            sink += self.buffer[n - 1].driver_accel_mps2[1];
+            done += n;
+        }
+        let wall = start.elapsed().as_secs_f64();
+        std::hint::black_box(sink);
+        Ok(done as f64 / self.sample_rate_hz / wall)
+    }
 }
 
 /// Measures everything.

@@ -30,10 +30,10 @@ use std::time::Instant;
 
 use clap::Parser;
 
-use super::bench::{BenchCommandError, StageResult, median};
+use super::bench::{BenchCommandError, SettledRun, StageResult, median};
 use super::{Cli, Command};
 use gearbox_sim_core::config::GearboxConfig;
-use gearbox_sim_core::physics::{DynamicsSample, DynamicsSimulator, InputSchedule, Profile};
+use gearbox_sim_core::physics::{InputSchedule, Profile};
 use gearbox_sim_core::sensor::SensorPreset;
 use gearbox_sim_core::signal::FeatureExtractor;
 use gearbox_sim_core::sim::{Block, Gearbox, ModelOutputs};
@@ -148,47 +148,6 @@ fn command_factor(
     Ok(model_seconds / (long - short).max(1e-9))
 }
 
-/// A settled fast-mode simulator kept for the whole bench: after each run of a stage it is
-/// timed over the same simulated length, so that a stage's ratio compares runs made seconds
-/// apart (this machine's speed drifts over a bench by tens of percent).
-struct PairedFast {
-    sim: DynamicsSimulator,
-    buffer: Vec<DynamicsSample>,
-    sample_rate_hz: f64,
-}
-
-impl PairedFast {
-    fn new(config: &GearboxConfig) -> Result<Self, String> {
-        let mut sim = config
-            .dynamics_simulator(config.constant_inputs())
-            .map_err(|e| e.to_string())?;
-        sim.settle().map_err(|e| e.to_string())?;
-        let sample_rate_hz = config.simulation.sample_rate_hz;
-        let batch = ((0.01 * sample_rate_hz).round() as usize).max(1);
-        Ok(Self {
-            sim,
-            buffer: vec![DynamicsSample::default(); batch],
-            sample_rate_hz,
-        })
-    }
-
-    /// Real-time factor of the next `model_seconds`.
-    fn factor(&mut self, model_seconds: f64) -> Result<f64, String> {
-        let total = ((model_seconds * self.sample_rate_hz).round() as usize).max(1);
-        let start = Instant::now();
-        let mut done = 0;
-        while done < total {
-            let n = self.buffer.len().min(total - done);
-            self.sim
-                .fill(&mut self.buffer[..n])
-                .map_err(|e| e.to_string())?;
-            done += n;
-        }
-        std::hint::black_box(&self.buffer);
-        Ok(done as f64 / self.sample_rate_hz / start.elapsed().as_secs_f64())
-    }
-}
-
 fn base_argv(command: &str, params_file: Option<&Path>) -> Vec<String> {
     let mut argv = vec!["gearbox_sim".to_string(), command.to_string()];
     if let Some(file) = params_file {
@@ -223,11 +182,26 @@ pub fn measure(
     let torque = config.operating.load_torque_nm;
     let depth = config.crack.depth_m;
     let speed = config.operating.driver_speed_rpm;
+    let constant_speed = |rpm: f64| {
+        dynamics_factor(
+            config,
+            InputSchedule::constant(torque, depth, rpm),
+            model_seconds,
+        )
+    };
     let ramp = InputSchedule {
         driver_speed_rpm: Profile::ramp(0.0, 2.0 * model_seconds, 1500.0, 2500.0),
         ..InputSchedule::constant(torque, depth, speed)
     };
-    let paired = |config| PairedFast::new(config).map_err(stage_error("fast (paired)"));
+    // A settled fast-mode simulator of each model kept for the whole bench: after each run of
+    // a stage it is timed over the same simulated length, so that a stage's ratio compares runs
+    // made seconds apart (this machine's speed drifts over a bench by tens of percent).
+    let paired = |config: &GearboxConfig| {
+        config
+            .dynamics_simulator(config.constant_inputs())
+            .and_then(|sim| SettledRun::new(sim, config.simulation.sample_rate_hz))
+            .map_err(|e| stage_error("fast (paired)")(e.to_string()))
+    };
     let (mut fast, mut fast_node_model) = (paired(fast_configs[0])?, paired(fast_configs[1])?);
     // Each run of a stage, then the bare fast mode of the configured model and (for the
     // stages that build the node's model) of that model over as long: (median factor, median
@@ -238,9 +212,11 @@ pub fn measure(
         let (mut factors, mut to_fast, mut to_same) = (Vec::new(), Vec::new(), Vec::new());
         for run in 0..repeats as usize {
             let factor = f(run)?;
-            let configured = fast.factor(model_seconds)?;
+            let configured = fast.factor(model_seconds).map_err(|e| e.to_string())?;
             let same = if node_model {
-                fast_node_model.factor(model_seconds)?
+                fast_node_model
+                    .factor(model_seconds)
+                    .map_err(|e| e.to_string())?
             } else {
                 configured
             };
@@ -366,24 +342,12 @@ pub fn measure(
     add(
         "several_revolutions_speed",
         "dynamics at 1500 rpm (a whole number of samples in 3 revolutions)",
-        repeat(false, &mut |_| {
-            dynamics_factor(
-                config,
-                InputSchedule::constant(torque, depth, 1500.0),
-                model_seconds,
-            )
-        }),
+        repeat(false, &mut |_| constant_speed(1500.0)),
     )?;
     add(
         "non_whole_speed",
         "dynamics at 2001 rpm (no whole number of samples per revolution)",
-        repeat(false, &mut |_| {
-            dynamics_factor(
-                config,
-                InputSchedule::constant(torque, depth, 2001.0),
-                model_seconds,
-            )
-        }),
+        repeat(false, &mut |_| constant_speed(2001.0)),
     )?;
     add(
         "speed_ramp",

@@ -709,8 +709,9 @@ fn report_fallback(sim: &DynamicsSimulator) {
     if sim.settings().integrator == IntegratorMode::Fast && stats.fallback_samples > 0 {
         eprintln!(
             "gearbox_sim: note: {} samples used the general RK4 (speed changing, or no whole \
-             number of samples in up to 64 revolutions of the cracked gear at this speed and rate)",
-            stats.fallback_samples
+             number of samples in up to {} revolutions of the cracked gear at this speed and rate)",
+            stats.fallback_samples,
+            gearbox_sim_core::physics::transition::MAX_TABLE_PERIODS,
         );
     }
 }
